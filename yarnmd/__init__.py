@@ -1,0 +1,28 @@
+"""yarnmd: twisted-yarn simulations in LAMMPS (Seguin & Crassous, PRL 128, 078002, 2022).
+
+The way from a config to results, one module per step::
+
+    config.py        the configuration (TOML, validated, SI units)
+    geometry.py      fibre packing, brushes, bead chains (numpy only)
+    beads.py         bead mass, bond stiffness, t_0, timestep
+    lammps_data.py   the LAMMPS data file
+    lammps_input.py  the LAMMPS input script, from templates/
+    build.py         yarnmd build: all of the above into one folder
+    model.py         the paper's analytic model (eq. 2, 5, 6b, 7b, H_c, R_opt)
+
+Notebook use::
+
+    import yarnmd
+    cfg = yarnmd.load_config(overrides=["yarn.n_fibres=20"])
+    b = yarnmd.build(cfg, "my-yarn")
+"""
+
+__version__ = "0.1.0"
+
+from .build import Build, build  # noqa: E402
+from .config import Config, load_config  # noqa: E402
+from .errors import ConfigError, YarnmdError  # noqa: E402
+from .geometry import YarnGeometry, build_geometry  # noqa: E402
+
+__all__ = ["Build", "Config", "ConfigError", "YarnGeometry", "YarnmdError", "build", "build_geometry",
+           "load_config", "__version__"]

@@ -1,0 +1,58 @@
+"""The bead-chain model of a fibre: the numbers that turn a config into beads and springs.
+
+A fibre of diameter d, Young's modulus E and density rho becomes beads of diameter d at
+spacing l joined by axial springs. Everything here is SI and free of LAMMPS:
+
+- bead mass m = rho pi a^2 l, so a fibre keeps its linear density rho pi a^2 although
+  neighbouring beads overlap (l < d); LAMMPS takes it as a per-bead density
+  rho_bead = m / (4/3 pi a^3) = 3 rho l / (4 a);
+- bond stiffness k = E pi a^2 / l, so a chain has the axial stiffness E pi a^2 of the fibre;
+- bond dashpot gamma = zeta * 2 sqrt(k m / 2), zeta = material.bond_damping_ratio, the
+  fraction of critical damping of one bead pair;
+- stretching tension t_0 = prestrain * E pi a^2;
+- sound speed c = sqrt(E / rho) and transit time L / c, the clock of the loading rates;
+- timestep: numerics.timestep, or timestep_fraction * sqrt(m / k) when that is 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from .config import Config
+
+
+@dataclass(frozen=True)
+class BeadModel:
+    """Derived mechanical constants of the bead system (SI units)."""
+
+    bead_mass: float          # kg
+    bead_density: float       # kg/m^3, per-bead density given to LAMMPS
+    bond_stiffness: float     # N/m
+    bond_damping: float       # N s/m
+    axial_stiffness: float    # N, E pi a^2
+    stretching_tension: float  # N, t_0
+    sound_speed: float        # m/s
+    transit_time: float       # s, L / c
+    timestep: float           # s
+    neighbor_skin: float      # m
+
+    @classmethod
+    def from_config(cls, cfg: Config) -> "BeadModel":
+        y, m = cfg.yarn, cfg.material
+        a, l = y.fibre_radius, y.bead_spacing
+        area = math.pi * a * a
+        mass = m.density * area * l
+        k = m.young_modulus * area / l
+        c = math.sqrt(m.young_modulus / m.density)
+        natural = math.sqrt(mass / k)
+        dt = cfg.numerics.timestep or cfg.numerics.timestep_fraction * natural
+        return cls(bead_mass=mass, bead_density=mass / (4.0 / 3.0 * math.pi * a ** 3),
+                   bond_stiffness=k, bond_damping=m.bond_damping_ratio * 2.0 * math.sqrt(k * mass / 2.0),
+                   axial_stiffness=m.young_modulus * area,
+                   stretching_tension=cfg.protocol.prestrain * m.young_modulus * area,
+                   sound_speed=c, transit_time=y.yarn_length / c, timestep=dt,
+                   neighbor_skin=0.1 * y.fibre_diameter)
+
+    def as_dict(self) -> dict:
+        return asdict(self)

@@ -1,0 +1,107 @@
+"""``yarnmd build``: config -> geometry -> LAMMPS data file and input script, in one folder.
+
+A build folder holds:
+
+- ``config.toml``: the resolved config (every field), headed by the versions;
+- ``yarn.data``: the beads and bonds (see :mod:`yarnmd.lammps_data`);
+- ``in.yarn``: the system input script (see :mod:`yarnmd.lammps_input`);
+- ``build.json``: versions, the realised geometry and the derived bead-model constants.
+
+The folder is assembled under a temporary name and renamed into place, so a killed
+build never leaves a half-written folder, and a config that fails validation creates
+nothing at all.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from .beads import BeadModel
+from .config import Config
+from .errors import YarnmdError
+from .files import atomic_write_json, atomic_write_text
+from .geometry import YarnGeometry, build_geometry
+from .lammps_data import write_data
+from .lammps_input import render_system
+from .versions import versions
+
+DATA_FILE = "yarn.data"
+INPUT_FILE = "in.yarn"
+CONFIG_FILE = "config.toml"
+BUILD_FILE = "build.json"
+
+
+def config_hash(cfg: Config) -> str:
+    """A short hash of the validated, normalised config: the same yarn gives the same name."""
+    text = json.dumps(cfg.to_dict(), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:10]
+
+
+def default_build_dir(cfg: Config) -> Path:
+    return Path(f"yarn-{config_hash(cfg)}")
+
+
+@dataclass(frozen=True)
+class Build:
+    """What a build produced: where it is and what it contains."""
+
+    directory: Path
+    config: Config
+    geometry: YarnGeometry
+    beads: BeadModel
+
+    @property
+    def input_file(self) -> Path:
+        return self.directory / INPUT_FILE
+
+    @property
+    def data_file(self) -> Path:
+        return self.directory / DATA_FILE
+
+
+def build(cfg: Config, directory: str | Path | None = None, template_dir: str | Path | None = None,
+          force: bool = False) -> Build:
+    """Write the build folder for ``cfg`` and return what was built.
+
+    ``directory`` defaults to ``yarn-<config hash>`` in the working directory. An existing,
+    non-empty folder is refused unless ``force`` (then it is replaced as a whole).
+    """
+    directory = Path(directory) if directory is not None else default_build_dir(cfg)
+    if directory.exists() and not directory.is_dir():
+        raise YarnmdError(f"build: {str(directory)!r} exists and is not a folder")
+    if directory.is_dir() and any(directory.iterdir()) and not force:
+        raise YarnmdError(f"build: {str(directory)!r} already exists and is not empty; "
+                          "choose another -o DIR or pass --force to replace it")
+    geometry = build_geometry(cfg.yarn)
+    beads = BeadModel.from_config(cfg)
+    parent = directory.absolute().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(dir=parent, prefix=f".{directory.name}.", suffix=".building"))
+    try:
+        write_build_files(staging, cfg, geometry, beads, template_dir)
+        if directory.exists():
+            shutil.rmtree(directory)
+        os.replace(staging, directory)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return Build(directory=directory, config=cfg, geometry=geometry, beads=beads)
+
+
+def write_build_files(folder: Path, cfg: Config, geometry: YarnGeometry, beads: BeadModel,
+                      template_dir=None) -> None:
+    """The four files of a build, written into an existing ``folder``."""
+    v = versions()
+    header = "".join(f"# {name} {version}\n" for name, version in v.items())
+    atomic_write_text(folder / CONFIG_FILE, f"# resolved by yarnmd build; versions:\n{header}\n" + cfg.to_toml())
+    write_data(folder / DATA_FILE, geometry, beads)
+    atomic_write_text(folder / INPUT_FILE, render_system(cfg, geometry, beads, DATA_FILE, template_dir))
+    atomic_write_json(folder / BUILD_FILE, {"versions": v, "config_hash": config_hash(cfg),
+                                            "geometry": geometry.summary(), "beads": beads.as_dict(),
+                                            "config": cfg.to_dict()})

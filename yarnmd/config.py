@@ -1,0 +1,343 @@
+"""The configuration of one simulation: four frozen sections, validated on construction.
+
+Units are SI throughout (m, kg, s, N, Pa), as in LAMMPS ``units si``; dimensionless
+quantities say so. A config comes from a TOML file with the sections ``[yarn]``,
+``[material]``, ``[protocol]`` and ``[numerics]``; every field has a default, and with no
+file at all the defaults describe a small yarn (about 3,000 beads) that runs in minutes.
+
+Every bad value is refused with a :class:`~yarnmd.errors.ConfigError` whose one-line
+message names the field, the value and what is allowed. Unknown keys are refused too:
+a typo must not be silently ignored.
+
+>>> cfg = Config()                                   # the default small yarn
+>>> cfg = load_config("my.toml", overrides=["yarn.n_fibres=20"])
+>>> cfg.yarn.n_fibres
+20
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Callable
+
+from .errors import ConfigError, ConfigFileError
+
+# A check takes the value (already of the right type) and returns None when it is
+# allowed, or the text saying what is allowed.
+Check = Callable[[Any], "str | None"]
+
+
+def _positive(v):
+    return None if v > 0 else "must be > 0"
+
+
+def _non_negative(v):
+    return None if v >= 0 else "must be >= 0"
+
+
+def _between(lo, hi, lo_open=True, hi_open=True):
+    def check(v):
+        ok_lo = v > lo if lo_open else v >= lo
+        ok_hi = v < hi if hi_open else v <= hi
+        if ok_lo and ok_hi:
+            return None
+        return f"must be in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
+
+    return check
+
+
+def _even_at_least_two(v):
+    return None if v >= 2 and v % 2 == 0 else "must be an even integer >= 2 (two brushes of N/2 fibres)"
+
+
+def _one_of(*choices):
+    def check(v):
+        return None if v in choices else "must be one of " + ", ".join(repr(c) for c in choices)
+
+    return check
+
+
+def _param(default, doc: str, unit: str = "", check: Check | None = None, kind: type | None = None,
+           optional: bool = False):
+    """A config field: its default, a one-line doc, its unit and the check it must pass."""
+    return field(default=default, metadata={"doc": doc, "unit": unit, "check": check,
+                                            "kind": kind, "optional": optional})
+
+
+def _coerce(section: str, f: dataclasses.Field, value):
+    """Return ``value`` converted to the field's kind, or raise ConfigError."""
+    name = f"{section}.{f.name}"
+    kind = f.metadata["kind"] or type(f.default)
+    if value is None and f.metadata["optional"]:
+        return None
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(name, value, "must be a number" + _unit_suffix(f))
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(name, value, "must be a finite number" + _unit_suffix(f))
+    elif kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(name, value, "must be an integer")
+    elif kind is str:
+        if not isinstance(value, str):
+            raise ConfigError(name, value, "must be a string")
+    check = f.metadata["check"]
+    if check is not None:
+        problem = check(value)
+        if problem:
+            raise ConfigError(name, value, problem + _unit_suffix(f))
+    return value
+
+
+def _unit_suffix(f) -> str:
+    return f" ({f.metadata['unit']})" if f.metadata["unit"] else ""
+
+
+class _Section:
+    """Validation shared by the sections: every field is coerced and checked on construction."""
+
+    _name = ""
+
+    def __post_init__(self):
+        for f in fields(self):
+            object.__setattr__(self, f.name, _coerce(self._name, f, getattr(self, f.name)))
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        known = {f.name for f in fields(cls)}
+        for key in data:
+            if key not in known:
+                raise ConfigError(f"{cls._name}.{key}", data[key],
+                                  "unknown key; allowed keys: " + ", ".join(sorted(known)))
+        return cls(**data)
+
+
+@dataclass(frozen=True)
+class Yarn(_Section):
+    """The bundle: N fibres of diameter d packed at fraction phi into radius R, length L.
+
+    R = a sqrt(N / phi) with a = d / 2 (the paper's definition), and L = length, or
+    length_over_radius * R when length is not given.
+    """
+
+    _name = "yarn"
+    n_fibres: int = _param(10, "number of fibres N; brushes A and B have N/2 each", "", _even_at_least_two)
+    fibre_diameter: float = _param(1.0e-3, "fibre (and bead) diameter d", "m", _positive)
+    packing_fraction: float = _param(0.8, "packing fraction phi = N a^2 / R^2 (the paper uses 0.80)", "",
+                                     _between(0.0, 0.9069, hi_open=False))
+    length_over_radius: float = _param(40.0, "yarn length over radius L/R (the paper uses 60)", "", _positive)
+    length: float | None = _param(None, "yarn length L; overrides length_over_radius when set", "m",
+                                  _positive, kind=float, optional=True)
+    bead_spacing: float = _param(2.5e-4, "distance l between bead centres along a fibre", "m", _positive)
+    seed: int = _param(1, "seed of the random packing, brush assignment and bead phases", "", _non_negative)
+
+    @property
+    def fibre_radius(self) -> float:
+        """a = d / 2, in m."""
+        return self.fibre_diameter / 2.0
+
+    @property
+    def radius(self) -> float:
+        """Nominal yarn radius R = a sqrt(N / phi), in m."""
+        return self.fibre_radius * math.sqrt(self.n_fibres / self.packing_fraction)
+
+    @property
+    def yarn_length(self) -> float:
+        """Yarn length L, in m."""
+        return self.length if self.length is not None else self.length_over_radius * self.radius
+
+
+@dataclass(frozen=True)
+class Material(_Section):
+    """Fibre and contact properties."""
+
+    _name = "material"
+    young_modulus: float = _param(1.0e9, "fibre Young's modulus E; axial bond stiffness k = E pi a^2 / l", "Pa",
+                                  _positive)
+    contact_modulus: float = _param(1.0e9, "Young's modulus of the Hertz contact between beads", "Pa", _positive)
+    poisson_ratio: float = _param(0.3, "Poisson ratio of the contact (Hertz and Mindlin)", "",
+                                  _between(-1.0, 0.5))
+    friction: float = _param(0.5, "fibre-fibre friction coefficient mu_m (the paper: 0.2, 0.5, 1)", "",
+                             _non_negative)
+    density: float = _param(1500.0, "fibre density rho; a fibre has linear density rho pi a^2", "kg/m^3",
+                            _positive)
+    bond_damping_ratio: float = _param(0.5, "axial dashpot as a fraction of the critical damping of a bead pair",
+                                       "", _non_negative)
+    contact_restitution: float = _param(0.5, "normal coefficient of restitution of a contact (Tsuji damping)",
+                                        "", _between(0.0, 1.0, hi_open=False))
+
+
+@dataclass(frozen=True)
+class Protocol(_Section):
+    """The paper's three stages: stretch at t_0, twist at low friction, separate at mu_m."""
+
+    _name = "protocol"
+    prestrain: float = _param(1.0e-3, "fibre strain under the stretching tension, t_0 = prestrain E pi a^2", "",
+                              _between(0.0, 0.1))
+    twist_turns: float = _param(2.0, "nominal twist theta / 2 pi imposed by the orthoradial end forces", "turns",
+                                _non_negative)
+    twist_friction: float = _param(0.05, "friction coefficient while twisting (the paper: 0.05)", "",
+                                   _non_negative)
+    separation: str = _param("force", "'force': raise the tension on brush ends until they separate (the paper's "
+                             "simulations); 'displacement': move the grips apart (its experiments)", "",
+                             _one_of("force", "displacement"))
+    loading_rate: float = _param(0.5, "force mode: rise of t / t_0 per transit time L / c, c = sqrt(E / rho)",
+                                 "1 / (L/c)", _positive)
+    grip_speed: float = _param(1.0e-4, "displacement mode: grip speed as a fraction of c = sqrt(E / rho)", "",
+                               _positive)
+
+
+@dataclass(frozen=True)
+class Numerics(_Section):
+    """Integration and parallel settings."""
+
+    _name = "numerics"
+    timestep: float = _param(0.0, "timestep; 0 means automatic, timestep_fraction * sqrt(m / k)", "s",
+                             _non_negative)
+    timestep_fraction: float = _param(0.1, "automatic timestep as a fraction of sqrt(m / k) of a bead and its bond",
+                                      "", _between(0.0, 1.0))
+    mpi_ranks: int = _param(1, "MPI ranks for yarnmd run", "", _positive)
+
+
+SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
+                                        "numerics": Numerics}
+
+
+@dataclass(frozen=True)
+class Config:
+    """A complete, validated configuration.
+
+    Checks across sections run here: the bead spacing must be smaller than the bead
+    diameter, and the nominal twist rate gamma = R theta / L must be below 1.
+    """
+
+    yarn: Yarn = field(default_factory=Yarn)
+    material: Material = field(default_factory=Material)
+    protocol: Protocol = field(default_factory=Protocol)
+    numerics: Numerics = field(default_factory=Numerics)
+
+    def __post_init__(self):
+        y = self.yarn
+        if y.bead_spacing >= y.fibre_diameter:
+            raise ConfigError("yarn.bead_spacing", y.bead_spacing,
+                              f"must be smaller than the bead diameter yarn.fibre_diameter = {y.fibre_diameter} (m)")
+        gamma = y.radius * 2.0 * math.pi * self.protocol.twist_turns / y.yarn_length
+        if gamma >= 1.0:
+            raise ConfigError("protocol.twist_turns", self.protocol.twist_turns,
+                              f"gives a twist rate gamma = R theta / L = {gamma:.3g}; must be < 1 "
+                              f"(at most {y.yarn_length / (2 * math.pi * y.radius):.3g} turns for this yarn)")
+        if y.yarn_length < 2 * y.bead_spacing:
+            raise ConfigError("yarn.length", y.yarn_length, "must hold at least three beads (>= 2 bead_spacing)")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Config":
+        """Build a config from nested dicts as read from TOML; refuses unknown sections and keys."""
+        if not isinstance(data, dict):
+            raise ConfigError("(top level)", data, "must be a table of sections")
+        for name, value in data.items():
+            if name not in SECTIONS:
+                raise ConfigError(name, value, "unknown section; allowed sections: " + ", ".join(SECTIONS))
+            if not isinstance(value, dict):
+                raise ConfigError(name, value, f"must be a table [{name}]")
+        return cls(**{name: SECTIONS[name].from_dict(data.get(name, {})) for name in SECTIONS})
+
+    def to_dict(self) -> dict:
+        """Nested plain dicts; optional fields that are unset are left out (TOML has no null)."""
+        out = {}
+        for name in SECTIONS:
+            section = getattr(self, name)
+            out[name] = {f.name: getattr(section, f.name) for f in fields(section)
+                         if getattr(section, f.name) is not None}
+        return out
+
+    def replace(self, **changes: dict) -> "Config":
+        """A copy with some fields changed: ``cfg.replace(yarn={"n_fibres": 20})``."""
+        data = self.to_dict()
+        for section, values in changes.items():
+            data.setdefault(section, {}).update(values)
+        return Config.from_dict(data)
+
+    def to_toml(self, comments: bool = True) -> str:
+        """The config as TOML text, with each field's doc and unit as a comment."""
+        lines = ["# yarnmd configuration. Units are SI: m, kg, s, N, Pa.", ""]
+        for name, cls in SECTIONS.items():
+            section = getattr(self, name)
+            if comments and cls.__doc__:
+                lines.append("# " + cls.__doc__.strip().splitlines()[0])
+            lines.append(f"[{name}]")
+            for f in fields(section):
+                value = getattr(section, f.name)
+                note = f.metadata["doc"] + (f" [{f.metadata['unit']}]" if f.metadata["unit"] else "")
+                if value is None:
+                    lines.append(f"# {f.name} = ...  # {note}" if comments else "")
+                    continue
+                text = f"{f.name} = {_toml_value(value)}"
+                lines.append(f"{text:<28}  # {note}" if comments else text)
+            lines.append("")
+        return "\n".join(line for line in lines if line is not None).rstrip() + "\n"
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        text = repr(value)
+        if "e" not in text and (abs(value) >= 1e5 or 0 < abs(value) < 1e-3):
+            mantissa, exponent = f"{value:.15e}".split("e")
+            mantissa = mantissa.rstrip("0")
+            text = f"{mantissa}0e{int(exponent)}" if mantissa.endswith(".") else f"{mantissa}e{int(exponent)}"
+        return text
+    return json.dumps(value)
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """Split ``section.key=value`` into its parts; the value is read as TOML, else as a string."""
+    if "=" not in text or "." not in text.split("=", 1)[0]:
+        raise ConfigError("--set", text, "must look like section.key=value, e.g. yarn.n_fibres=20")
+    path, raw = text.split("=", 1)
+    section, key = path.strip().split(".", 1)
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return section, key, value
+
+
+def read_toml(path: str | Path) -> dict:
+    """Read a TOML file, turning every way it can fail into one ConfigFileError line."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise ConfigFileError(f"config file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigFileError(f"config file {str(path)!r} is a directory, not a TOML file") from None
+    except PermissionError:
+        raise ConfigFileError(f"config file {str(path)!r} cannot be read (permission denied)") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigFileError(f"config file {str(path)!r} is not UTF-8 text: {exc.reason}") from None
+    except OSError as exc:
+        raise ConfigFileError(f"config file {str(path)!r} cannot be read: {exc.strerror}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigFileError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+
+
+def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Read and validate a config: the file (or the defaults), then ``section.key=value`` overrides."""
+    data = read_toml(path) if path is not None else {}
+    for text in overrides:
+        section, key, value = parse_override(text)
+        if section in data and not isinstance(data[section], dict):
+            raise ConfigError(section, data[section], f"must be a table [{section}]")
+        data.setdefault(section, {})[key] = value
+    return Config.from_dict(data)

@@ -1,0 +1,163 @@
+"""Yarn geometry in pure numpy: fibre cross-section, brushes and bead chains.
+
+Knows nothing of LAMMPS. A :class:`YarnGeometry` holds, in SI units (m):
+
+- ``centres`` (N, 2): fibre centres in the cross-section, packed without overlap
+  (centre distance >= d) with every centre inside the nominal radius R = a sqrt(N/phi);
+- ``brush`` (N,): 0 for brush A, 1 for brush B, N/2 each, assigned at random;
+- ``positions`` (n_beads, 3), ``fibre`` (n_beads,): the beads, fibre by fibre, each fibre
+  a straight chain along z at spacing l starting at a random phase in [0, l) so that
+  the bumps of neighbouring chains do not line up;
+- the end beads: ``bottom_ends`` and ``top_ends`` (N,), indices of the first and last
+  bead of each fibre.
+
+The realised yarn radius is the radius of the uniform disc with the same second moment
+as the fibre centres, R = sqrt(2 <r^2>), and the realised packing fraction is
+phi = N a^2 / R^2; :func:`yarn_radius` measures it the same way from any positions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Yarn
+from .errors import GeometryError
+
+
+def yarn_radius(xy: np.ndarray, axis: np.ndarray | None = None) -> float:
+    """Radius of the uniform disc with the same second moment as the points ``xy`` (M, 2).
+
+    R = sqrt(2 <|xy - axis|^2>); the axis defaults to the centroid.
+    """
+    xy = np.asarray(xy, dtype=float)
+    axis = xy.mean(axis=0) if axis is None else np.asarray(axis, dtype=float)
+    return float(np.sqrt(2.0 * np.mean(np.sum((xy - axis) ** 2, axis=1))))
+
+
+def pack_fibres(n: int, fibre_radius: float, radius: float, rng: np.random.Generator,
+                max_sweeps: int = 20000) -> np.ndarray:
+    """Place ``n`` discs of radius ``fibre_radius`` without overlap, centres inside ``radius``.
+
+    Starts from uniform random centres and removes overlaps by repeated pairwise pushes,
+    projecting centres back inside the disc (a standard relaxation). If that jams (dense
+    packings near the hexagonal limit), starts again from a jittered hexagonal lattice.
+    Returns centres (n, 2) in m, around the origin (the yarn axis). Raises GeometryError if no
+    packing is found.
+    """
+    d = 2.0 * fibre_radius
+    start = radius * np.sqrt(rng.random(n))[:, None] * _unit_circle(rng.random(n) * 2 * math.pi)
+    for centres in (start, _hexagonal_start(n, d, radius, rng)):
+        packed = _relax(centres, d, radius, max_sweeps)
+        if packed is not None:
+            return packed
+    raise GeometryError(f"cannot pack {n} fibres of diameter {d:g} m without overlap inside R = {radius:g} m; "
+                        "lower yarn.packing_fraction")
+
+
+def _unit_circle(angle):
+    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+
+
+def _hexagonal_start(n, d, radius, rng):
+    """The n points of a hexagonal lattice of spacing d nearest the origin, slightly jittered."""
+    k = int(math.ceil(radius / d)) + 2
+    i, j = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1))
+    pts = np.stack([d * (i + 0.5 * j), d * (math.sqrt(3) / 2) * j], axis=-1).reshape(-1, 2)
+    pts = pts + rng.normal(scale=1e-3 * d, size=(1, 2))
+    pts = pts[np.argsort(np.sum(pts ** 2, axis=1))[:n]]
+    return pts + rng.normal(scale=1e-2 * d, size=pts.shape)
+
+
+def _relax(centres, d, radius, max_sweeps):
+    """Push overlapping pairs apart until no centre distance is below d; None if jammed."""
+    x = np.array(centres, dtype=float)
+    n = len(x)
+    iu = np.triu_indices(n, 1)
+    tolerance = 1e-9 * d
+    for _ in range(max_sweeps):
+        delta = x[:, None, :] - x[None, :, :]
+        dist = np.sqrt(np.sum(delta ** 2, axis=-1))
+        overlap = np.where(dist < d, d - dist, 0.0)
+        np.fill_diagonal(overlap, 0.0)
+        r = np.sqrt(np.sum(x ** 2, axis=1))
+        if overlap[iu].max(initial=0.0) <= tolerance and r.max() <= radius:
+            return x
+        with np.errstate(invalid="ignore", divide="ignore"):
+            direction = np.where(dist[..., None] > 0, delta / dist[..., None], 0.0)
+        # Each disc moves by half of each overlap (a bit more, to get past exact contact).
+        x = x + 0.5 * 1.01 * np.sum(overlap[..., None] * direction, axis=1)
+        r = np.sqrt(np.sum(x ** 2, axis=1))
+        outside = r > radius
+        x[outside] *= (radius / r[outside])[:, None]
+    return None
+
+
+@dataclass(frozen=True)
+class YarnGeometry:
+    """Fibres, brushes and beads of one yarn (see the module docstring); lengths in m."""
+
+    centres: np.ndarray
+    brush: np.ndarray
+    positions: np.ndarray
+    fibre: np.ndarray
+    bottom_ends: np.ndarray
+    top_ends: np.ndarray
+    fibre_diameter: float
+    bead_spacing: float
+    length: float
+    nominal_radius: float
+
+    @property
+    def n_fibres(self) -> int:
+        return len(self.centres)
+
+    @property
+    def n_beads(self) -> int:
+        return len(self.positions)
+
+    @property
+    def radius(self) -> float:
+        """Realised yarn radius R = sqrt(2 <r^2>) of the fibre centres, in m."""
+        return yarn_radius(self.centres, axis=np.zeros(2))
+
+    @property
+    def packing_fraction(self) -> float:
+        """Realised packing fraction N a^2 / R^2 with the realised R."""
+        return self.n_fibres * (self.fibre_diameter / 2) ** 2 / self.radius ** 2
+
+    @property
+    def bonds(self) -> np.ndarray:
+        """(n_bonds, 2) bead indices of the backbone: each bead to the next in its fibre."""
+        i = np.arange(self.n_beads - 1)
+        return np.stack([i, i + 1], axis=1)[self.fibre[:-1] == self.fibre[1:]]
+
+    def summary(self) -> dict:
+        """Numbers a user wants to see after a build."""
+        return {"n_fibres": self.n_fibres, "n_beads": self.n_beads,
+                "beads_per_fibre": self.n_beads // self.n_fibres,
+                "nominal_radius_m": self.nominal_radius, "radius_m": self.radius,
+                "packing_fraction": self.packing_fraction, "length_m": self.length,
+                "length_over_radius": self.length / self.radius}
+
+
+def build_geometry(yarn: Yarn) -> YarnGeometry:
+    """Make the yarn described by the ``[yarn]`` config section; reproducible from its seed."""
+    rng = np.random.default_rng(yarn.seed)
+    n, a, l, length = yarn.n_fibres, yarn.fibre_radius, yarn.bead_spacing, yarn.yarn_length
+    centres = pack_fibres(n, a, yarn.radius, rng)
+    brush = rng.permutation(np.repeat([0, 1], n // 2))
+    beads_per_fibre = int(math.floor(length / l + 1e-9)) + 1
+    phase = rng.random(n) * l
+    z = phase[:, None] + l * np.arange(beads_per_fibre)[None, :]
+    positions = np.empty((n, beads_per_fibre, 3))
+    positions[..., 0] = centres[:, 0, None]
+    positions[..., 1] = centres[:, 1, None]
+    positions[..., 2] = z
+    first = np.arange(n) * beads_per_fibre
+    return YarnGeometry(centres=centres, brush=brush, positions=positions.reshape(-1, 3),
+                        fibre=np.repeat(np.arange(n), beads_per_fibre), bottom_ends=first,
+                        top_ends=first + beads_per_fibre - 1, fibre_diameter=yarn.fibre_diameter,
+                        bead_spacing=l, length=(beads_per_fibre - 1) * l, nominal_radius=yarn.radius)

@@ -1,0 +1,55 @@
+"""The LAMMPS input script of a yarn, rendered from a template in ``templates/``.
+
+Templates use ``@{name}`` placeholders (``$`` belongs to LAMMPS variables). They ship
+inside the package as ``yarnmd.templates``; a user directory given as ``template_dir``
+is searched first, so a lab can keep its own variant without forking yarnmd.
+"""
+
+from __future__ import annotations
+
+import string
+from importlib import resources
+from pathlib import Path
+
+from .beads import BeadModel
+from .config import Config
+from .geometry import YarnGeometry
+
+SYSTEM_TEMPLATE = "in.yarn.lmp"
+
+
+class _LammpsTemplate(string.Template):
+    delimiter = "@"
+
+
+def read_template(name: str, template_dir: str | Path | None = None) -> str:
+    """Text of template ``name``: from ``template_dir`` if it has it, else the packaged one."""
+    if template_dir is not None and (Path(template_dir) / name).is_file():
+        return (Path(template_dir) / name).read_text()
+    return resources.files("yarnmd.templates").joinpath(name).read_text()
+
+
+def _id_list(indices) -> str:
+    return " ".join(str(int(i) + 1) for i in indices)
+
+
+def render_system(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: str,
+                  template_dir: str | Path | None = None) -> str:
+    """The system input script: styles, coefficients, groups, integrator, timestep."""
+    from . import __version__
+
+    values = {
+        "yarnmd_version": __version__, "n_fibres": geometry.n_fibres, "n_beads": geometry.n_beads,
+        "data_file": data_file,
+        "contact_modulus": f"{cfg.material.contact_modulus:.10g}",
+        "contact_restitution": f"{cfg.material.contact_restitution:.10g}",
+        "poisson_ratio": f"{cfg.material.poisson_ratio:.10g}",
+        "friction": f"{cfg.material.friction:.10g}",
+        "bond_stiffness": f"{beads.bond_stiffness:.10g}",
+        "bond_damping": f"{beads.bond_damping:.10g}",
+        "neighbor_skin": f"{beads.neighbor_skin:.10g}",
+        "timestep": f"{beads.timestep:.10g}",
+        "bottom_end_ids": _id_list(geometry.bottom_ends),
+        "top_end_ids": _id_list(geometry.top_ends),
+    }
+    return _LammpsTemplate(read_template(SYSTEM_TEMPLATE, template_dir)).substitute(values)
