@@ -1,0 +1,158 @@
+"""yarnmd build: the files it writes, and that LAMMPS reads them as the physics intends."""
+
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from yarnmd.build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, build
+from yarnmd.cli import main
+from yarnmd.config import Config, load_config
+from yarnmd.errors import YarnmdError
+from yarnmd.lammps_data import ATOM_STYLE
+from yarnmd.lammps_input import read_template
+
+SMALL = ["yarn.n_fibres=4", "yarn.length=0.02"]
+
+
+def test_build_writes_data_input_resolved_config_and_versions(in_tmp):
+    cfg = load_config(overrides=SMALL)
+    b = build(cfg, "out")
+    assert sorted(p.name for p in b.directory.iterdir()) == sorted([BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE])
+    text = (b.directory / CONFIG_FILE).read_text()
+    assert "# yarnmd 0.1.0" in text and "# lammps 20" in text
+    assert load_config(b.directory / CONFIG_FILE) == cfg
+    assert not [p for p in in_tmp.iterdir() if p.name.startswith(".")]  # no staging folder left
+
+
+def test_build_refuses_a_folder_in_use_and_replaces_it_with_force(in_tmp):
+    cfg = load_config(overrides=SMALL)
+    build(cfg, "out")
+    with pytest.raises(YarnmdError, match="already exists and is not empty"):
+        build(cfg, "out")
+    build(cfg.replace(yarn={"seed": 2}), "out", force=True)
+    assert "seed = 2" in (in_tmp / "out" / CONFIG_FILE).read_text()
+
+
+def test_build_without_output_names_the_folder_by_the_config_hash(in_tmp, capsys):
+    assert main(["build", "--set", "yarn.n_fibres=4", "--set", "yarn.length=0.02"]) == 0
+    (folder,) = [p for p in in_tmp.iterdir() if p.name.startswith("yarn-")]
+    assert (folder / INPUT_FILE).exists()
+    assert "4 fibres" in capsys.readouterr().out
+
+
+def test_packaged_template_is_found_and_a_user_template_wins(tmp_path):
+    assert "pair_style      granular" in read_template("in.yarn.lmp")
+    (tmp_path / "in.yarn.lmp").write_text("# my lab's own\n")
+    assert read_template("in.yarn.lmp", tmp_path) == "# my lab's own\n"
+
+
+@pytest.mark.filterwarnings("ignore:Unknown masses")
+def test_data_file_reads_back_with_mdanalysis(in_tmp):
+    import MDAnalysis as mda
+
+    b = build(load_config(overrides=SMALL), "out")
+    u = mda.Universe(str(b.data_file), format="DATA", atom_style=ATOM_STYLE)
+    g = b.geometry
+    assert len(u.atoms) == g.n_beads and len(u.bonds) == g.n_beads - 4
+    assert np.array_equal(u.atoms.resids, g.fibre + 1)
+    assert np.array_equal(u.atoms.types.astype(int), g.brush[g.fibre] + 1)
+    # MDAnalysis shifts the box corner to 0; distances are what matter
+    assert np.allclose(np.diff(u.atoms.positions[:, 2])[:10], g.bead_spacing * 1e0, atol=1e-9)
+
+
+def _clean_env():
+    env = dict(os.environ)
+    env.pop("LD_LIBRARY_PATH", None)
+    return env
+
+
+@pytest.mark.lammps
+def test_the_wheels_lmp_reads_the_build_and_runs_zero_steps(in_tmp):
+    from yarnmd.engine import lmp_executable
+
+    b = build(Config(), "out")  # the default yarn
+    (b.directory / "in.check").write_text(f"include {INPUT_FILE}\nrun 0\n")
+    proc = subprocess.run([lmp_executable(), "-in", "in.check", "-log", "none"], cwd=b.directory,
+                          capture_output=True, text=True, env=_clean_env(), timeout=120)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert f"{b.geometry.n_beads} atoms" in proc.stdout
+    assert "ERROR" not in proc.stdout and "WARNING" not in proc.stdout
+
+
+@pytest.mark.lammps
+def test_lammps_loads_in_process_without_ld_library_path(tmp_path):
+    code = ("import sys, yarnmd; assert 'lammps' not in sys.modules; "
+            "from yarnmd.engine import new_lammps; print(new_lammps().version())")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_clean_env(),
+                          timeout=120, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert int(proc.stdout) >= 20250722
+
+
+def _system(directory, edit=None):
+    from yarnmd.engine import new_lammps
+
+    text = (directory / INPUT_FILE).read_text()
+    if edit:
+        text = edit(text)
+    lmp = new_lammps()
+    cwd = os.getcwd()
+    os.chdir(directory)
+    try:
+        lmp.commands_string(text)
+    finally:
+        os.chdir(cwd)
+    return lmp
+
+
+@pytest.mark.lammps
+def test_no_contact_forces_inside_fibres_and_none_between_touching_straight_fibres(in_tmp):
+    b = build(load_config(overrides=["yarn.n_fibres=10", "yarn.length=0.02", "protocol.twist_turns=0"]), "out")
+    lmp = _system(b.directory)
+    lmp.command("run 0")
+    f = lmp.numpy.extract_atom("f")
+    # beads of one fibre overlap (l < d) but must not push each other; fibres start at >= d apart
+    assert np.abs(f).max() == 0.0
+    # The same system without the intra-fibre exclusion explodes: the exclusion is what does it.
+    bad = _system(b.directory, lambda t: t.replace("exclude molecule/intra all", ""))
+    bad.command("run 0")
+    assert np.abs(bad.numpy.extract_atom("f")).max() > 1.0
+
+
+@pytest.mark.lammps
+def test_bead_masses_give_the_fibre_linear_density(in_tmp):
+    cfg = load_config(overrides=SMALL)
+    b = build(cfg, "out")
+    lmp = _system(b.directory)
+    lmp.command("run 0")
+    mass = lmp.numpy.extract_atom("rmass")
+    a = cfg.yarn.fibre_radius
+    linear_density = cfg.material.density * math.pi * a * a
+    assert mass.sum() == pytest.approx(linear_density * cfg.yarn.bead_spacing * b.geometry.n_beads, rel=1e-9)
+
+
+@pytest.mark.lammps
+def test_a_stretched_fibre_has_the_axial_stiffness_e_pi_a2(in_tmp):
+    # Two fibres, no contacts between them, each pulled by +-t at its ends: strain = t / (E pi a^2).
+    cfg = load_config(overrides=["yarn.n_fibres=2", "yarn.length=0.01", "protocol.prestrain=1e-3"])
+    b = build(cfg, "out")
+    lmp = _system(b.directory)
+    t = b.beads.stretching_tension
+    z0 = lmp.numpy.extract_atom("x")[:, 2].copy()
+    lmp.commands_string(f"""
+        fix pull_top top_ends addforce 0 0 {t}
+        fix pull_bottom bottom_ends addforce 0 0 {-t}
+        fix calm all viscous {b.beads.bond_damping * 0.5}
+        run 30000
+    """)
+    x = lmp.numpy.extract_atom("x")
+    ids = lmp.numpy.extract_atom("id")
+    z = x[np.argsort(ids), 2]
+    top, bottom = b.geometry.top_ends, b.geometry.bottom_ends
+    # the end beads carry the load; the spans between them measure the strain
+    strain = ((z[top] - z[bottom]) / (z0[top] - z0[bottom]) - 1.0).mean()
+    assert strain == pytest.approx(cfg.protocol.prestrain, rel=0.02)
