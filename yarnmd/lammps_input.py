@@ -26,7 +26,12 @@ def read_template(name: str, template_dir: str | Path | None = None) -> str:
     """Text of template ``name``: from ``template_dir`` if it has it, else the packaged one."""
     if template_dir is not None and (Path(template_dir) / name).is_file():
         return (Path(template_dir) / name).read_text()
-    return resources.files("yarnmd.templates").joinpath(name).read_text()
+    try:
+        packaged = resources.files("yarnmd.templates")
+    except ModuleNotFoundError:
+        # running from a source checkout without installing: templates/ beside yarnmd/
+        packaged = Path(__file__).resolve().parent.parent / "templates"
+    return packaged.joinpath(name).read_text()
 
 
 def _id_list(indices) -> str:
