@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from yarnmd.build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, build
+from yarnmd.build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE, build
 from yarnmd.cli import main
 from yarnmd.config import Config, load_config
 from yarnmd.errors import YarnmdError
@@ -21,7 +21,8 @@ SMALL = ["yarn.n_fibres=4", "yarn.length=0.02"]
 def test_build_writes_data_input_resolved_config_and_versions(in_tmp):
     cfg = load_config(overrides=SMALL)
     b = build(cfg, "out")
-    assert sorted(p.name for p in b.directory.iterdir()) == sorted([BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE])
+    files = [BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE]
+    assert sorted(p.name for p in b.directory.iterdir()) == sorted(files)
     text = (b.directory / CONFIG_FILE).read_text()
     assert "# yarnmd 0.1.0" in text and "# lammps 20" in text
     assert load_config(b.directory / CONFIG_FILE) == cfg
@@ -93,12 +94,13 @@ def test_lammps_loads_in_process_without_ld_library_path(tmp_path):
     assert int(proc.stdout) >= 20250722
 
 
-def _system(directory, edit=None):
+def _system(directory, edit_settings=None):
     from yarnmd.engine import new_lammps
 
     text = (directory / INPUT_FILE).read_text()
-    if edit:
-        text = edit(text)
+    if edit_settings:
+        settings = edit_settings((directory / SETTINGS_FILE).read_text())
+        text = text.replace(f"include         {SETTINGS_FILE}", settings)
     lmp = new_lammps()
     cwd = os.getcwd()
     os.chdir(directory)

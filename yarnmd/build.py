@@ -4,7 +4,8 @@ A build folder holds:
 
 - ``config.toml``: the resolved config (every field), headed by the versions;
 - ``yarn.data``: the beads and bonds (see :mod:`yarnmd.lammps_data`);
-- ``in.yarn``: the system input script (see :mod:`yarnmd.lammps_input`);
+- ``in.yarn``: the system input script, which includes ``settings.lmp``, the settings a
+  restart file does not keep (see :mod:`yarnmd.lammps_input`);
 - ``build.json``: versions, the realised geometry and the derived bead-model constants.
 
 The folder is assembled under a temporary name and renamed into place, so a killed
@@ -28,11 +29,12 @@ from .errors import YarnmdError
 from .files import atomic_write_json, atomic_write_text
 from .geometry import YarnGeometry, build_geometry
 from .lammps_data import write_data
-from .lammps_input import render_system
+from .lammps_input import render_inputs
 from .versions import versions
 
 DATA_FILE = "yarn.data"
 INPUT_FILE = "in.yarn"
+SETTINGS_FILE = "settings.lmp"
 CONFIG_FILE = "config.toml"
 BUILD_FILE = "build.json"
 
@@ -96,12 +98,14 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
 
 def write_build_files(folder: Path, cfg: Config, geometry: YarnGeometry, beads: BeadModel,
                       template_dir=None) -> None:
-    """The four files of a build, written into an existing ``folder``."""
+    """The files of a build, written into an existing ``folder``."""
     v = versions()
     header = "".join(f"# {name} {version}\n" for name, version in v.items())
     atomic_write_text(folder / CONFIG_FILE, f"# resolved by yarnmd build; versions:\n{header}\n" + cfg.to_toml())
     write_data(folder / DATA_FILE, geometry, beads)
-    atomic_write_text(folder / INPUT_FILE, render_system(cfg, geometry, beads, DATA_FILE, template_dir))
+    system, settings = render_inputs(cfg, geometry, beads, DATA_FILE, SETTINGS_FILE, template_dir)
+    atomic_write_text(folder / INPUT_FILE, system)
+    atomic_write_text(folder / SETTINGS_FILE, settings)
     atomic_write_json(folder / BUILD_FILE, {"versions": v, "config_hash": config_hash(cfg),
                                             "geometry": geometry.summary(), "beads": beads.as_dict(),
                                             "config": cfg.to_dict()})

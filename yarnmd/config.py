@@ -203,6 +203,8 @@ class Numerics(_Section):
     timestep_fraction: float = _param(0.1, "automatic timestep as a fraction of sqrt(m / k) of a bead and its bond",
                                       "", _between(0.0, 1.0))
     mpi_ranks: int = _param(1, "MPI ranks for yarnmd run", "", _positive)
+    bead_rotation: str = _param("frozen", "'frozen': beads do not rotate (fix nve), so they cannot roll past "
+                                "friction; 'free': beads rotate (fix nve/sphere)", "", _one_of("frozen", "free"))
 
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,

@@ -16,6 +16,13 @@ from .config import Config
 from .geometry import YarnGeometry
 
 SYSTEM_TEMPLATE = "in.yarn.lmp"
+SETTINGS_TEMPLATE = "settings.lmp"
+
+INTEGRATORS = {
+    "frozen": ("nve", "translations only; bead rotation stays at zero, so beads cannot roll and rolling "
+               "cannot bypass friction"),
+    "free": ("nve/sphere", "beads rotate under contact torques (rolling allowed)"),
+}
 
 
 class _LammpsTemplate(string.Template):
@@ -38,14 +45,14 @@ def _id_list(indices) -> str:
     return " ".join(str(int(i) + 1) for i in indices)
 
 
-def render_system(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: str,
-                  template_dir: str | Path | None = None) -> str:
-    """The system input script: styles, coefficients, groups, integrator, timestep."""
+def _values(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: str, settings_file: str) -> dict:
     from . import __version__
 
-    values = {
+    integrator, note = INTEGRATORS[cfg.numerics.bead_rotation]
+    return {
         "yarnmd_version": __version__, "n_fibres": geometry.n_fibres, "n_beads": geometry.n_beads,
-        "data_file": data_file,
+        "data_file": data_file, "settings_file": settings_file,
+        "integrator": integrator, "bead_rotation_note": note,
         "contact_modulus": f"{cfg.material.contact_modulus:.10g}",
         "contact_restitution": f"{cfg.material.contact_restitution:.10g}",
         "poisson_ratio": f"{cfg.material.poisson_ratio:.10g}",
@@ -57,4 +64,17 @@ def render_system(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_fi
         "bottom_end_ids": _id_list(geometry.bottom_ends),
         "top_end_ids": _id_list(geometry.top_ends),
     }
-    return _LammpsTemplate(read_template(SYSTEM_TEMPLATE, template_dir)).substitute(values)
+
+
+def render_inputs(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: str, settings_file: str,
+                  template_dir: str | Path | None = None) -> tuple[str, str]:
+    """The two input scripts of a yarn, as text.
+
+    The system script (``in.yarn``) creates the system: units, atom style, the data file,
+    pair and bond styles with their coefficients, then includes the settings script.
+    The settings script holds what a restart file does not keep: communication and
+    neighbour settings, groups, the integrator and the timestep.
+    """
+    values = _values(cfg, geometry, beads, data_file, settings_file)
+    return tuple(_LammpsTemplate(read_template(name, template_dir)).substitute(values)
+                 for name in (SYSTEM_TEMPLATE, SETTINGS_TEMPLATE))
