@@ -187,10 +187,21 @@ class Protocol(_Section):
     separation: str = _param("force", "'force': raise the tension on brush ends until they separate (the paper's "
                              "simulations); 'displacement': move the grips apart (its experiments)", "",
                              _one_of("force", "displacement"))
-    loading_rate: float = _param(0.5, "force mode: rise of t / t_0 per transit time L / c, c = sqrt(E / rho)",
-                                 "1 / (L/c)", _positive)
+    loading_rate: float = _param(0.02, "force mode: growth rate of ln(t / t_0) per transit time L / c, "
+                                 "c = sqrt(E / rho)", "1 / (L/c)", _positive)
+    sliding_factor: float = _param(10.0, "force mode: a fibre slides when its slip speed exceeds this many times "
+                                   "the elastic creep speed (c / 2) prestrain loading_rate t / t_0", "", _positive)
     grip_speed: float = _param(1.0e-4, "displacement mode: grip speed as a fraction of c = sqrt(E / rho)", "",
                                _positive)
+    stretch_time: float = _param(5.0, "least duration of the stretch stage", "L/c", _positive)
+    twist_time: float = _param(20.0, "least duration of the twist stage at twist_friction", "L/c", _positive)
+    settle_time: float = _param(5.0, "settling at mu_m, undamped, after the twist", "L/c", _non_negative)
+    preparation_damping_time: float = _param(2.0, "damping time of the viscous drag during stretch and twist "
+                                             "(none during separation)", "L/c", _positive)
+    separation_slip: float = _param(0.05, "a fibre has slipped out when it moved this fraction of L relative to "
+                                    "the other brush; separation = half the fibres slipped out", "",
+                                    _between(0.0, 1.0))
+    max_tension_ratio: float = _param(1000.0, "force mode: give up when t / t_0 exceeds this", "", _positive)
 
 
 @dataclass(frozen=True)
@@ -203,6 +214,9 @@ class Numerics(_Section):
     timestep_fraction: float = _param(0.1, "automatic timestep as a fraction of sqrt(m / k) of a bead and its bond",
                                       "", _between(0.0, 1.0))
     mpi_ranks: int = _param(1, "MPI ranks for yarnmd run", "", _positive)
+    chunk_time: float = _param(0.5, "length of one run chunk: measurements, history rows, progress, and how "
+                               "fast a run stops cleanly", "L/c", _positive)
+    dump_interval: float = _param(10.0, "interval of the per-atom dumps; 0: no dumps", "L/c", _non_negative)
     bead_rotation: str = _param("frozen", "'frozen': beads do not rotate (fix nve), so they cannot roll past "
                                 "friction; 'free': beads rotate (fix nve/sphere)", "", _one_of("frozen", "free"))
 

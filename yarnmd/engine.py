@@ -81,3 +81,91 @@ def child_environment() -> dict:
     lib = str(Path(sys.prefix) / "lib")
     env["LD_LIBRARY_PATH"] = lib + (os.pathsep + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
     return env
+
+
+class Engine:
+    """One LAMMPS instance driving a run folder, with errors that name the stage.
+
+    Every LAMMPS command goes through :meth:`command`, which turns LAMMPS's bare
+    ``Exception("ERROR: ...")`` into an :class:`EngineError` naming the stage, the cause
+    and the command. Per-atom arrays come from :meth:`gather`, which collects all atoms
+    on every rank in atom-ID order, so each rank takes the same decisions.
+    """
+
+    def __init__(self, directory, log_append: bool = False):
+        self.directory = Path(directory).absolute()
+        args = ["-screen", "none", "-nocite", "-log", "none"]
+        self.lmp = new_lammps(args)
+        self.stage = "setup"
+        self.rank = self.lmp.extract_setting("world_rank")
+        self.nprocs = self.lmp.extract_setting("world_size")
+        log = self.directory / "log.lammps"
+        self.command(f"log {log}" + (" append" if log_append else ""))
+
+    @property
+    def is_root(self) -> bool:
+        return self.rank == 0
+
+    def command(self, text: str) -> None:
+        """Issue one or more LAMMPS commands (newline separated)."""
+        for line in text.strip().splitlines():
+            line = line.strip()
+            if not line or line.startswith("#"):
+                continue
+            try:
+                self.lmp.command(line)
+            except Exception as exc:  # LAMMPS raises a bare Exception (or MPIAbortException)
+                message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                if self.nprocs > 1 and type(exc).__name__ == "MPIAbortException":
+                    # the other ranks hang in a collective: end the whole job
+                    sys.stderr.write(f"yarnmd: stage {self.stage}: LAMMPS: {message} (in: {line})\n")
+                    sys.stderr.flush()
+                    os._exit(1)
+                raise EngineError(f"stage {self.stage}: LAMMPS: {message} (in: {line})") from None
+
+    def file(self, path) -> None:
+        """Issue the commands of an input file, line by line, from the run folder."""
+        text = Path(path).read_text()
+        joined = text.replace("&\n", " ")
+        cwd = os.getcwd()
+        os.chdir(self.directory)
+        try:
+            self.command(joined)
+        finally:
+            os.chdir(cwd)
+
+    def run(self, steps: int, setup: bool = False) -> None:
+        """Run ``steps`` steps as a chunk of a longer run.
+
+        ``setup`` must be true for the first chunk after fixes or coefficients changed;
+        later chunks skip LAMMPS's set-up and summary.
+        """
+        self.command(f"run {int(steps)} pre {'yes' if setup else 'no'} post no")
+
+    def gather(self, name: str, count: int = 1, integer: bool = False):
+        """All atoms' values of per-atom property ``name`` on every rank, in atom-ID order."""
+        import numpy as np
+
+        data = self.lmp.gather_atoms(name, 0 if integer else 1, count)
+        arr = np.ctypeslib.as_array(data).copy()
+        return arr.reshape(-1, count) if count > 1 else arr
+
+    @property
+    def step(self) -> int:
+        return int(self.lmp.get_thermo("step"))
+
+    @property
+    def time(self) -> float:
+        return float(self.lmp.get_thermo("time"))
+
+    def thermo(self, keyword: str) -> float:
+        return float(self.lmp.get_thermo(keyword))
+
+    def variable(self, name: str) -> float:
+        return float(self.lmp.extract_variable(name))
+
+    def close(self) -> None:
+        try:
+            self.lmp.close()
+        except Exception:
+            pass

@@ -1,0 +1,334 @@
+"""``yarnmd run``: drive the stages of one run folder through the LAMMPS Python module.
+
+The run loop, as :meth:`Simulation.run` does it::
+
+    lock the folder (a second yarnmd run on it refuses)
+    for stage in (stretch, twist, separate):
+        if state.json says the stage is done: skip it        # never redo a stage
+        start LAMMPS: read_data (first stage) or read_restart <previous stage>.restart
+        stage.setup()                                       # its fixes
+        until stage.advance() says finished:                # one chunk of chunk_time L/c
+            append a history row, rewrite history_<stage>.csv, update the progress bar
+        stage.teardown()                                    # its results
+        write_restart <stage>.restart, mark the stage done in state.json
+    write result.json with every measured quantity, the config and the versions
+
+Every stage, also in an uninterrupted run, starts from the restart file of the one before,
+so a resumed run takes exactly the path an uninterrupted one takes. All files are written
+atomically by rank 0; a failure ends in one message naming the stage and the cause, and
+``result.json`` records it.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import model
+from .beads import BeadModel
+from .build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE
+from .config import Config, load_config
+from .engine import Engine, EngineError
+from .errors import YarnmdError
+from .files import atomic_write_json, atomic_write_text
+from .geometry import build_geometry
+from .lammps_input import INTEGRATORS
+from .stages import DisplacementSeparation, ForceSeparation, Stage, StageError, Stretch, Twist
+from .versions import versions
+
+STATE_FILE = "state.json"
+RESULT_FILE = "result.json"
+LOCK_FILE = ".yarnmd.lock"
+
+
+def is_root() -> bool:
+    """True on MPI rank 0 (or without MPI): only rank 0 writes files."""
+    for name in ("PMI_RANK", "OMPI_COMM_WORLD_RANK"):
+        if name in os.environ:
+            return os.environ[name] == "0"
+    return True
+
+
+class RunFolderError(YarnmdError):
+    """The folder is not a build, or is in use by another yarnmd run."""
+
+
+class FolderLock:
+    """An exclusive lock on a run folder, held for the life of the run (fcntl.flock)."""
+
+    def __init__(self, directory: Path):
+        self.path = directory / LOCK_FILE
+        self.fh = None
+
+    def __enter__(self):
+        self.fh = open(self.path, "a+")
+        try:
+            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.fh.seek(0)
+            holder = self.fh.read().strip() or "another process"
+            self.fh.close()
+            raise RunFolderError(f"run: {str(self.path.parent)!r} is in use by {holder}; "
+                                 "wait for it to finish or stop it first") from None
+        self.fh.seek(0)
+        self.fh.truncate()
+        self.fh.write(f"yarnmd run, pid {os.getpid()}\n")
+        self.fh.flush()
+        return self
+
+    def __exit__(self, *exc):
+        self.fh.close()
+
+
+class RunState:
+    """Which stages are done and what they measured; kept in state.json."""
+
+    def __init__(self, directory: Path, write: bool):
+        self.path = directory / STATE_FILE
+        self.write = write
+        if self.path.exists():
+            import json
+
+            self.data = json.loads(self.path.read_text())
+        else:
+            self.data = {"stages": {}, "order": []}
+
+    def done(self, stage: str) -> bool:
+        return stage in self.data["stages"]
+
+    def mark_done(self, stage: str, results: dict) -> None:
+        self.data["stages"][stage] = results
+        self.data["order"].append(stage)
+        self.save()
+
+    def last_done(self) -> str | None:
+        return self.data["order"][-1] if self.data["order"] else None
+
+    def save(self):
+        if self.write:
+            atomic_write_json(self.path, self.data)
+
+
+class Progress:
+    """A progress bar (tqdm) on a terminal, silent otherwise; rank 0 only."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+        self.bar = None
+
+    def start(self, stage: str, expected: float):
+        if not self.enabled:
+            return
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=round(expected, 1), desc=f"{stage:>8}", unit="L/c", file=sys.stderr,
+                        bar_format="{desc} |{bar}| {n:.1f}/{total:.1f} L/c [{elapsed}<{remaining}] {postfix}",
+                        leave=True)
+        self.last = 0.0
+
+    def update(self, transits: float, steps_per_second: float, info: dict):
+        if self.bar is None:
+            return
+        if transits > self.bar.total:
+            self.bar.total = round(transits * 1.2, 1)
+        self.bar.update(transits - self.last)
+        self.last = transits
+        self.bar.set_postfix_str(", ".join([f"{k} {v:.3g}" for k, v in info.items()] +
+                                           [f"{steps_per_second:,.0f} steps/s"]))
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+class Simulation:
+    """The stages of one run folder (a build folder), run in order; see the module docstring."""
+
+    def __init__(self, directory: str | Path, quiet: bool = False):
+        self.directory = Path(directory).absolute()
+        for name in (CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE, BUILD_FILE):
+            if not (self.directory / name).exists():
+                raise RunFolderError(f"run: {str(directory)!r} is not a build folder (no {name}); "
+                                     "make one with yarnmd build, or pass a config file")
+        self.config: Config = load_config(self.directory / CONFIG_FILE)
+        self.geometry = build_geometry(self.config.yarn)
+        self.beads = BeadModel.from_config(self.config)
+        self.beads_per_fibre = self.geometry.n_beads // self.geometry.n_fibres
+        self.integrator = INTEGRATORS[self.config.numerics.bead_rotation][0]
+        self.chunk_steps = max(1, round(self.config.numerics.chunk_time * self.beads.transit_time
+                                        / self.beads.timestep))
+        self.quiet = quiet
+        self.engine: Engine | None = None
+        self.current: Stage | None = None
+        self.current_friction = self.config.material.friction
+        self._positions_step = None
+
+    # what stages use ----------------------------------------------------------------
+    def positions(self) -> np.ndarray:
+        """(n_beads, 3) unwrapped bead positions in m, in bead order, cached per step."""
+        step = self.engine.step
+        if self._positions_step != step:
+            self._positions = self.engine.gather("x", 3)
+            self._positions_step = step
+        return self._positions
+
+    def stages(self) -> list[Stage]:
+        separation = ForceSeparation if self.config.protocol.separation == "force" else DisplacementSeparation
+        return [Stretch(), Twist(), separation()]
+
+    # the loop -----------------------------------------------------------------------
+    def run(self) -> dict:
+        """Run every stage not yet done, then write and return result.json's content."""
+        self.state = RunState(self.directory, write=is_root())
+        for stage in self.stages():
+            if not self.state.done(stage.name):
+                self._run_stage(stage, self.state)
+        return self.finish(self.state)
+
+    def _start(self, previous: str | None) -> Engine:
+        engine = Engine(self.directory, log_append=(self.directory / "log.lammps").exists())
+        self.engine = engine
+        engine.stage = "setup"
+        if previous is None:
+            engine.file(self.directory / INPUT_FILE)
+        else:
+            engine.command(f"read_restart {self.directory / (previous + '.restart')}")
+            engine.file(self.directory / SETTINGS_FILE)
+        engine.command("thermo_style custom step time ke pe\nthermo_modify norm no lost error")
+        self._positions_step = None
+        return engine
+
+    def _run_stage(self, stage: Stage, state: RunState) -> None:
+        engine = self._start(state.last_done())
+        engine.stage = stage.name
+        self.current = stage
+        progress = Progress(enabled=engine.is_root and not self.quiet and sys.stderr.isatty())
+        wall = time.perf_counter()
+        try:
+            self._dump(stage)
+            stage.setup(self)
+            progress.start(stage.name, self._expected_transits(stage))
+            last_wall, last_step = time.perf_counter(), engine.step
+            while True:
+                finished = stage.advance(self)
+                self._check_sane(stage)
+                now = time.perf_counter()
+                rate = (engine.step - last_step) / max(now - last_wall, 1e-9)
+                last_wall, last_step = now, engine.step
+                if engine.is_root:
+                    self._write_history(stage)
+                progress.update(stage.transits(self), rate, stage.progress(self))
+                if finished:
+                    break
+            results = stage.teardown(self)
+        except (EngineError, StageError) as exc:
+            progress.close()
+            if engine.is_root:
+                self._write_history(stage)
+                self._record_failure(stage.name, str(exc))
+            engine.close()
+            raise
+        progress.close()
+        results["wall_time_s"] = time.perf_counter() - wall
+        engine.command(f"undump traj_{stage.name}" if self._dumping else "")
+        engine.command(f"write_dump all custom {self.directory / (stage.name + '_end.lammpstrj')} "
+                       "id mol type xu yu zu fx fy fz modify sort id")
+        engine.command(f"write_restart {self.directory / (stage.name + '.restart')}")
+        state.mark_done(stage.name, results)
+        engine.close()
+
+    def _dump(self, stage: Stage) -> None:
+        interval = self.config.numerics.dump_interval
+        self._dumping = interval > 0
+        if self._dumping:
+            every = max(1, round(interval * self.beads.transit_time / self.beads.timestep))
+            self.engine.command(f"dump traj_{stage.name} all custom {every} "
+                                f"{self.directory / (stage.name + '.lammpstrj')} id mol type xu yu zu fx fy fz\n"
+                                f"dump_modify traj_{stage.name} sort id")
+
+    def _expected_transits(self, stage: Stage) -> float:
+        p = self.config.protocol
+        if isinstance(stage, Stretch):
+            return p.stretch_time
+        if isinstance(stage, Twist):
+            return p.twist_time + p.settle_time
+        theta = 2 * math.pi * p.twist_turns
+        h = model.hercules_number(model.MU_OVER_MU_M_SIMULATION * self.config.material.friction, theta,
+                                  self.config.yarn.radius, self.config.yarn.yarn_length)
+        if isinstance(stage, ForceSeparation):
+            return max(math.log(float(model.amplification_eq2(h))) / p.loading_rate, 1.0)
+        return max(p.separation_slip / p.grip_speed, 1.0)
+
+    def _check_sane(self, stage: Stage) -> None:
+        """LAMMPS keeps running on NaN energies and exploding beads: catch that here."""
+        ke = self.engine.thermo("ke")
+        if not math.isfinite(ke):
+            raise StageError(f"stage {stage.name}: the dynamics blew up (kinetic energy {ke}); "
+                             "lower numerics.timestep_fraction")
+        x = self.positions()
+        if not np.all(np.isfinite(x)):
+            raise StageError(f"stage {stage.name}: bead positions are not finite; lower numerics.timestep_fraction")
+        extent = np.ptp(x[:, :2], axis=0).max()
+        if extent > 20 * self.geometry.radius + 10 * self.geometry.fibre_diameter:
+            raise StageError(f"stage {stage.name}: beads flew {extent:.3g} m apart across a yarn of radius "
+                             f"{self.geometry.radius:.3g} m; the dynamics is unstable")
+
+    def _write_history(self, stage: Stage) -> None:
+        if not stage.history:
+            return
+        import pandas as pd
+
+        text = pd.DataFrame(stage.history).to_csv(index=False, float_format="%.10g")
+        atomic_write_text(self.directory / f"history_{stage.name}.csv", text)
+
+    def _record_failure(self, stage: str, message: str) -> None:
+        result = self._result_base(self.state)
+        result.update({"status": "failed", "failed_stage": stage, "error": message})
+        atomic_write_json(self.directory / RESULT_FILE, result)
+
+    def _result_base(self, state: RunState) -> dict:
+        return {"status": "running", "config": self.config.to_dict(), "versions": versions(),
+                "geometry": self.geometry.summary(), "beads": self.beads.as_dict(),
+                "stages": state.data["stages"]}
+
+    def finish(self, state: RunState) -> dict:
+        """Assemble result.json from the stages' results and the model's predictions."""
+        result = self._result_base(state)
+        stages = state.data["stages"]
+        sep, tw = stages["separate"], stages["twist"]["twist"]
+        mu_m = self.config.material.friction
+        theta, R, L = tw["theta"], tw["R"], tw["L"]
+        H_mu_m = float(model.hercules_number(mu_m, theta, R, L))
+        H = float(model.hercules_number(model.MU_OVER_MU_M_SIMULATION * mu_m, theta, R, L))
+        result.update({
+            "status": "done",
+            "N": self.geometry.n_fibres, "L": L, "R": R, "mu_m": mu_m,
+            "theta": theta, "theta_spread": tw["theta_spread"], "theta_turns": theta / (2 * math.pi),
+            "theta_nominal": 2 * math.pi * self.config.protocol.twist_turns,
+            "gamma": tw["gamma"], "H_mu_m": H_mu_m, "H": H,
+            "t0": sep["t0"], "t_M": sep["t_M"], "T_0": sep["T_0"], "T_M": sep["T_M"],
+            "T_M_over_T0": sep["t_M_over_t0"],
+            "ln_T_M_over_T0": math.log(sep["t_M_over_t0"]) if sep["t_M_over_t0"] > 0 else float("nan"),
+            "eq2_T_M_over_T0": float(model.amplification_eq2(H)),
+            "eq6b_T_M_over_T0": float(model.amplification_continuous(H)),
+            "steps": {name: s["steps"] for name, s in stages.items()},
+            "wall_time_s": {name: s.get("wall_time_s") for name, s in stages.items()},
+        })
+        if is_root():
+            atomic_write_json(self.directory / RESULT_FILE, result)
+        return result
+
+
+def run(directory: str | Path, quiet: bool = False) -> dict:
+    """Run (or resume) the build folder ``directory``; returns the content of result.json."""
+    directory = Path(directory)
+    sim = Simulation(directory, quiet=quiet)
+    with FolderLock(sim.directory):
+        return sim.run()

@@ -1,0 +1,345 @@
+"""The paper's protocol as named stages, each with its own LAMMPS fixes and stopping rule.
+
+1. :class:`Stretch`: tension t_0 on both ends of every fibre (+z on top ends, -z on
+   bottom ends), with a temporary viscous damping to settle the fibres (this is
+   preparation; no damping acts during separation).
+2. :class:`Twist`: friction lowered to ``protocol.twist_friction``; orthoradial forces
+   on both ends, opposite at top and bottom, of size s_i = t_0 r_i theta / L for an end
+   at radius r_i. In equilibrium each fibre is then a helix with tan(alpha) = s / t_0 =
+   r theta / L, the same twist theta for every fibre. Runs until the measured twist has
+   settled. Then friction is raised to mu_m, the damping removed, and the yarn settles.
+3. Separation, either
+   - :class:`ForceSeparation` (the paper's simulations): keeping t_0 and s, the tension on
+     the bottom ends of brush A and the top ends of brush B rises linearly,
+     t = t_0 (1 + rate * time / (L/c)), until the brushes separate; or
+   - :class:`DisplacementSeparation` (the paper's experiments): those ends become grips
+     moving apart at constant speed; the grip force is recorded and T_M is its peak.
+
+**Separation, defined on the fibres.** The slip of a fibre is the displacement of its
+centre of mass along its pulling direction, relative to the centre of mass of the other
+brush, since the separation started. A fibre has slipped out when its slip exceeds
+``protocol.separation_slip`` * L (5 % of L by default, well beyond the elastic stretch of
+the fibres). The brushes have separated when half of all fibres have slipped out; t_M is
+the tension t at that moment. Waiting for every fibre could wait forever (a few caught
+fibres); the run stops at separation, before slipped fibres run away.
+
+Each stage exposes ``setup(sim)`` (issue fixes), ``advance(sim)`` (one chunk, one
+history row, returns True when finished) and ``teardown(sim)`` (remove its fixes,
+return its results).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import YarnmdError
+from .measure import measure_twist
+
+
+class StageError(YarnmdError):
+    """A stage could not finish: it names the stage and the reason."""
+
+
+class Stage:
+    name = "stage"
+
+    def __init__(self):
+        self.history: list[dict] = []
+        self.start_time = 0.0
+        self.start_step = 0
+
+    # helpers -------------------------------------------------------------------------
+    def transits(self, sim) -> float:
+        """Time since the stage started, in transit times L / c."""
+        return (sim.engine.time - self.start_time) / sim.beads.transit_time
+
+    def progress(self, sim) -> dict:
+        return {}
+
+    def setup(self, sim) -> None:
+        self.start_time = sim.engine.time
+        self.start_step = sim.engine.step
+
+    def advance(self, sim) -> bool:
+        raise NotImplementedError
+
+    def teardown(self, sim) -> dict:
+        return {}
+
+
+def _set_friction(sim, mu: float) -> None:
+    m = sim.config.material
+    sim.engine.command(f"pair_coeff * * hertz/material {m.contact_modulus:.10g} {m.contact_restitution:.10g} "
+                       f"{m.poisson_ratio:.10g} tangential mindlin NULL 1.0 {mu:.10g} damping tsuji")
+
+
+def _damping_coefficient(sim) -> float:
+    """fix viscous gamma (kg/s) for a damping time of protocol.preparation_damping_time * L/c."""
+    return sim.beads.bead_mass / (sim.config.protocol.preparation_damping_time * sim.beads.transit_time)
+
+
+def _tension_fixes(sim) -> None:
+    """t_0 on every end: +z on the top ends, -z on the bottom ends."""
+    t0 = sim.beads.stretching_tension
+    sim.engine.command(f"""
+        fix stretch_top top_ends addforce 0 0 {t0:.10g}
+        fix stretch_bottom bottom_ends addforce 0 0 {-t0:.10g}
+    """)
+
+
+def _twist_fixes(sim) -> None:
+    """Orthoradial end forces s = t_0 r theta / L, +e_phi on top ends, -e_phi on bottom ends."""
+    cfg = sim.config
+    theta = 2 * math.pi * cfg.protocol.twist_turns
+    k = sim.beads.stretching_tension * theta / sim.geometry.length  # N per m of radius
+    sim.engine.command(f"""
+        variable yarn_xc equal xcm(all,x)
+        variable yarn_yc equal xcm(all,y)
+        variable twist_fx atom {-k:.10g}*(y-v_yarn_yc)
+        variable twist_fy atom {k:.10g}*(x-v_yarn_xc)
+        variable untwist_fx atom {k:.10g}*(y-v_yarn_yc)
+        variable untwist_fy atom {-k:.10g}*(x-v_yarn_xc)
+        fix twist_top top_ends addforce v_twist_fx v_twist_fy 0
+        fix twist_bottom bottom_ends addforce v_untwist_fx v_untwist_fy 0
+    """)
+
+
+class Stretch(Stage):
+    """t_0 on both ends of every fibre, damped, until the fibres' strain has settled."""
+
+    name = "stretch"
+
+    def setup(self, sim):
+        super().setup(sim)
+        _tension_fixes(sim)
+        sim.engine.command(f"fix calm all viscous {_damping_coefficient(sim):.10g}")
+
+    def _strain(self, sim):
+        z = sim.positions()[:, 2]
+        g = sim.geometry
+        span = z[g.top_ends] - z[g.bottom_ends]
+        rest = (sim.beads_per_fibre - 1) * g.bead_spacing
+        return float(np.mean(span / rest - 1.0))
+
+    def progress(self, sim):
+        return {"strain/prestrain": self.history[-1]["strain"] / sim.config.protocol.prestrain
+                if self.history else 0.0}
+
+    def advance(self, sim):
+        sim.engine.run(sim.chunk_steps, setup=not self.history)
+        strain = self._strain(sim)
+        self.history.append({"step": sim.engine.step, "time": sim.engine.time, "strain": strain,
+                             "kinetic_energy": sim.engine.thermo("ke")})
+        p = sim.config.protocol
+        settled = len(self.history) >= 3 and all(
+            abs(h["strain"] / p.prestrain - 1.0) < 0.02 for h in self.history[-3:])
+        if self.transits(sim) >= p.stretch_time and settled:
+            return True
+        if self.transits(sim) >= 10 * p.stretch_time:
+            raise StageError(f"stage stretch: fibre strain {strain:.3g} did not settle at the prestrain "
+                             f"{p.prestrain:g} within {10 * p.stretch_time:g} L/c")
+        return False
+
+    def teardown(self, sim):
+        sim.engine.command("unfix calm\nunfix stretch_top\nunfix stretch_bottom")
+        return {"strain": self.history[-1]["strain"], "steps": sim.engine.step - self.start_step}
+
+
+class Twist(Stage):
+    """Orthoradial end forces at low friction until the measured twist has settled."""
+
+    name = "twist"
+
+    def setup(self, sim):
+        super().setup(sim)
+        _set_friction(sim, sim.config.protocol.twist_friction)
+        sim.current_friction = sim.config.protocol.twist_friction
+        _tension_fixes(sim)
+        _twist_fixes(sim)
+        sim.engine.command(f"fix calm all viscous {_damping_coefficient(sim):.10g}")
+        self.locked = False
+
+    def progress(self, sim):
+        if not self.history:
+            return {}
+        return {"theta/2pi": self.history[-1]["theta"] / (2 * math.pi)}
+
+    def advance(self, sim):
+        sim.engine.run(sim.chunk_steps, setup=not self.history or self.history[-1].get("relock", False))
+        tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
+        row = {"step": sim.engine.step, "time": sim.engine.time, "theta": tw.twist_angle,
+               "theta_spread": tw.twist_spread, "R": tw.radius, "friction": sim.current_friction,
+               "kinetic_energy": sim.engine.thermo("ke")}
+        self.history.append(row)
+        p = sim.config.protocol
+        window = [h for h in self.history if h["friction"] == sim.current_friction][-4:]
+        settled = (len(window) >= 4 and self.transits(sim) >= p.twist_time and
+                   np.ptp([h["theta"] for h in window]) <= 0.01 * max(abs(window[-1]["theta"]), 1e-3))
+        if not self.locked and settled:
+            # Twist settled at low friction: raise friction to mu_m, remove the damping,
+            # and let the yarn settle once more under the full friction.
+            _set_friction(sim, sim.config.material.friction)
+            sim.current_friction = sim.config.material.friction
+            sim.engine.command("unfix calm")
+            self.locked = True
+            self.lock_time = sim.engine.time
+            row["relock"] = True
+            return False
+        if self.locked and (sim.engine.time - self.lock_time) / sim.beads.transit_time >= p.settle_time:
+            return True
+        if self.transits(sim) >= 20 * p.twist_time:
+            raise StageError(f"stage twist: the twist did not settle within {20 * p.twist_time:g} L/c "
+                             f"(theta = {tw.twist_angle:.4g} rad, still changing)")
+        return False
+
+    def teardown(self, sim):
+        tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
+        sim.engine.command("unfix stretch_top\nunfix stretch_bottom\nunfix twist_top\nunfix twist_bottom")
+        return {"twist": tw.as_dict(), "steps": sim.engine.step - self.start_step}
+
+
+def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Slip of each fibre (m): centre-of-mass displacement along its pulling direction,
+    relative to the other brush (brush A is pulled down, brush B up)."""
+    g = sim.geometry
+    dz = z - z0
+    per_fibre = np.bincount(g.fibre, weights=dz, minlength=g.n_fibres) / sim.beads_per_fibre
+    mean_a = per_fibre[g.brush == 0].mean()
+    mean_b = per_fibre[g.brush == 1].mean()
+    return np.where(g.brush == 0, -(per_fibre - mean_b), per_fibre - mean_a)
+
+
+class ForceSeparation(Stage):
+    """Tension on brush A's bottom ends and brush B's top ends rises until they separate.
+
+    The tension grows exponentially, t = t_0 exp(rate * time / (L/c)), so that the
+    resolution in ln t is the same at every amplification. A fibre is sliding when its
+    slip speed, averaged over a chunk, exceeds ``sliding_factor`` times the elastic creep
+    speed v_el = (c / 2) prestrain rate t / t_0 (the speed at which the elastic stretch
+    alone moves a fibre's centre); the brushes separate when half the fibres slide, and
+    t_M is the tension then. For an unconfined brush the detection lags by about
+    sqrt(sliding_factor) transit times, an overshoot of ln t of sqrt(sliding_factor) * rate:
+    halving the loading rate halves it (the quasi-static check).
+    """
+
+    name = "separate"
+
+    def setup(self, sim):
+        super().setup(sim)
+        p = sim.config.protocol
+        _set_friction(sim, sim.config.material.friction)
+        sim.current_friction = sim.config.material.friction
+        _tension_fixes(sim)
+        if p.twist_turns > 0:
+            _twist_fixes(sim)
+        t0 = sim.beads.stretching_tension
+        rate = p.loading_rate / sim.beads.transit_time  # growth rate of ln t, 1/s
+        sim.engine.command(f"""
+            variable extra_tension equal {t0:.10g}*(exp({rate:.10g}*(time-{self.start_time:.17g}))-1)
+            variable minus_extra_tension equal -v_extra_tension
+            fix pull_A bottom_A addforce 0 0 v_minus_extra_tension
+            fix pull_B top_B addforce 0 0 v_extra_tension
+        """)
+        self.z0 = sim.positions()[:, 2].copy()
+        self.last_slips = np.zeros(sim.geometry.n_fibres)
+        self.last_time = sim.engine.time
+
+    def tension(self, sim) -> float:
+        """The applied tension t (N) on the pulled ends."""
+        return sim.beads.stretching_tension + sim.engine.variable("extra_tension")
+
+    def progress(self, sim):
+        if not self.history:
+            return {}
+        return {"t/t0": self.history[-1]["t_over_t0"], "sliding": self.history[-1]["sliding_fraction"]}
+
+    def advance(self, sim):
+        sim.engine.run(sim.chunk_steps, setup=not self.history)
+        p = sim.config.protocol
+        slips = fibre_slips(sim, self.z0, sim.positions()[:, 2])
+        now = sim.engine.time
+        speed = (slips - self.last_slips) / (now - self.last_time)
+        self.last_slips, self.last_time = slips, now
+        t0 = sim.beads.stretching_tension
+        t = self.tension(sim)
+        creep = 0.5 * sim.beads.sound_speed * p.prestrain * p.loading_rate * t / t0
+        row = {"step": sim.engine.step, "time": now, "t": t, "t_over_t0": t / t0,
+               "median_slip": float(np.median(slips)), "max_slip": float(slips.max()),
+               "median_slip_speed": float(np.median(speed)), "creep_speed": creep,
+               "sliding_fraction": float(np.mean(speed > p.sliding_factor * creep)),
+               "kinetic_energy": sim.engine.thermo("ke")}
+        self.history.append(row)
+        if row["sliding_fraction"] >= 0.5:
+            self.t_M = t
+            return True
+        if t / t0 > p.max_tension_ratio:
+            raise StageError(f"stage separate: no separation up to t/t0 = {t / t0:.4g} "
+                             f"(protocol.max_tension_ratio = {p.max_tension_ratio:g}); "
+                             f"{row['sliding_fraction']:.0%} of fibres sliding")
+        return False
+
+    def teardown(self, sim):
+        t0 = sim.beads.stretching_tension
+        tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
+        return {"t0": t0, "t_M": self.t_M, "t_M_over_t0": self.t_M / t0, "T_0": sim.geometry.n_fibres * t0 / 2,
+                "T_M": sim.geometry.n_fibres * self.t_M / 2, "twist_at_t_M": tw.as_dict(),
+                "steps": sim.engine.step - self.start_step}
+
+
+class DisplacementSeparation(Stage):
+    """Grips (brush A's bottom ends, brush B's top ends) move apart at constant speed."""
+
+    name = "separate"
+
+    def setup(self, sim):
+        super().setup(sim)
+        p = sim.config.protocol
+        _set_friction(sim, sim.config.material.friction)
+        sim.current_friction = sim.config.material.friction
+        t0 = sim.beads.stretching_tension
+        v = p.grip_speed * sim.beads.sound_speed
+        sim.engine.command(f"""
+            fix stretch_top top_A addforce 0 0 {t0:.10g}
+            fix stretch_bottom bottom_B addforce 0 0 {-t0:.10g}
+            group grips union bottom_A top_B
+            group free subtract all grips
+            unfix integrate
+            fix integrate free {sim.integrator}
+            fix grip_A bottom_A move linear 0 0 {-v:.10g}
+            fix grip_B top_B move linear 0 0 {v:.10g}
+            compute grip_force_A bottom_A reduce sum fz
+            compute grip_force_B top_B reduce sum fz
+        """)
+        self.z0 = sim.positions()[:, 2].copy()
+        self.speed = v
+        self.peak = 0.0
+
+    def progress(self, sim):
+        if not self.history:
+            return {}
+        h = self.history[-1]
+        return {"disp/d": h["displacement"] / sim.geometry.fibre_diameter, "T/T0": h["T_over_T0"]}
+
+    def advance(self, sim):
+        sim.engine.run(sim.chunk_steps, setup=not self.history)
+        e = sim.engine
+        # The yarn pulls the grips back: up on brush A's bottom grip, down on brush B's top
+        # grip. T is the mean of the two (they agree in a quasi-static pull).
+        force = 0.5 * (e.lmp.extract_compute("grip_force_A", 0, 0) - e.lmp.extract_compute("grip_force_B", 0, 0))
+        T0 = sim.geometry.n_fibres * sim.beads.stretching_tension / 2
+        slips = fibre_slips(sim, self.z0, sim.positions()[:, 2])
+        threshold = sim.config.protocol.separation_slip * sim.geometry.length
+        row = {"step": e.step, "time": e.time, "displacement": 2 * self.speed * (e.time - self.start_time),
+               "T": force, "T_over_T0": force / T0, "median_slip": float(np.median(slips)),
+               "slipped_fraction": float(np.mean(slips > threshold)), "kinetic_energy": e.thermo("ke")}
+        self.history.append(row)
+        return row["slipped_fraction"] >= 0.5
+
+    def teardown(self, sim):
+        T0 = sim.geometry.n_fibres * sim.beads.stretching_tension / 2
+        forces = np.array([h["T"] for h in self.history])
+        T_M = float(forces.max())
+        return {"t0": sim.beads.stretching_tension, "T_0": T0, "T_M": T_M, "t_M_over_t0": T_M / T0,
+                "t_M": 2 * T_M / sim.geometry.n_fibres, "steps": sim.engine.step - self.start_step}
