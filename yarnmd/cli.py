@@ -64,12 +64,55 @@ def run_build(args) -> int:
     return 0
 
 
+def add_run(sub) -> None:
+    p = sub.add_parser("run", help="stretch, twist and separate a yarn; builds it first from a config")
+    p.add_argument("target", nargs="?", metavar="CONFIG|DIR",
+                   help="a build folder to run or resume, or a TOML config to build first (default: the "
+                        "embedded small yarn)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override one config field when building (repeatable)")
+    p.add_argument("-o", "--output", metavar="DIR", help="build folder when building (default: yarn-<config hash>)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run_run)
+
+
+def run_run(args) -> int:
+    from pathlib import Path
+
+    from .build import CONFIG_FILE, build
+    from .config import load_config
+    from .simulation import run
+
+    target = Path(args.target) if args.target else None
+    if target is not None and target.is_dir():
+        if args.overrides:
+            print("yarnmd: run: --set applies when building from a config, not to an existing folder",
+                  file=sys.stderr)
+            return 2
+        if not (target / CONFIG_FILE).exists():
+            print(f"yarnmd: run: {str(target)!r} is not a build folder (no {CONFIG_FILE})", file=sys.stderr)
+            return 2
+        directory = target
+    else:
+        cfg = load_config(target, args.overrides)
+        directory = build(cfg, args.output).directory
+        print(f"built {directory}/")
+    r = run(directory, quiet=args.quiet)
+    print(f"{directory}/result.json: T_M/T_0 = {r['T_M_over_T0']:.4g} (ln = {r['ln_T_M_over_T0']:.3f})")
+    print(f"  measured theta = {r['theta']:.4g} rad = {r['theta_turns']:.3g} turns "
+          f"(nominal {r['theta_nominal'] / (2 * math.pi):.3g}, spread {r['theta_spread']:.2g} rad), "
+          f"R = {r['R'] * 1e3:.4g} mm, gamma = {r['gamma']:.3g}")
+    print(f"  H = {r['H']:.3g} (mu = 1.13 mu_m; {r['H_mu_m']:.3g} with mu_m): eq. 2 predicts "
+          f"T_M/T_0 = {r['eq2_T_M_over_T0']:.4g}, eq. 6b {r['eq6b_T_M_over_T0']:.4g}")
+    return 0
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="yarnmd", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"yarnmd {__version__}")
     parser.add_argument("--traceback", action="store_true", help="show the full traceback on errors")
-    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build}")
-    for add in (add_config, add_build):
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build,run}")
+    for add in (add_config, add_build, add_run):
         add(sub)
     return parser
 
