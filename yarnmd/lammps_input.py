@@ -57,6 +57,7 @@ def _values(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: st
         "contact_restitution": f"{cfg.material.contact_restitution:.10g}",
         "poisson_ratio": f"{cfg.material.poisson_ratio:.10g}",
         "friction": f"{cfg.material.friction:.10g}",
+        "contact_cutoff": f"{cfg.yarn.fibre_diameter:.10g}",
         "bond_stiffness": f"{beads.bond_stiffness:.10g}",
         "bond_damping": f"{beads.bond_damping:.10g}",
         "neighbor_skin": f"{beads.neighbor_skin:.10g}",

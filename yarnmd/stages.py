@@ -72,7 +72,8 @@ class Stage:
 def _set_friction(sim, mu: float) -> None:
     m = sim.config.material
     sim.engine.command(f"pair_coeff * * hertz/material {m.contact_modulus:.10g} {m.contact_restitution:.10g} "
-                       f"{m.poisson_ratio:.10g} tangential mindlin NULL 1.0 {mu:.10g} damping tsuji")
+                       f"{m.poisson_ratio:.10g} tangential mindlin NULL 1.0 {mu:.10g} damping tsuji "
+                       f"cutoff {sim.config.yarn.fibre_diameter:.10g}")
 
 
 def _damping_coefficient(sim) -> float:
