@@ -76,6 +76,7 @@ BAD = [
     ("protocol.prestrain=0.5", "protocol.prestrain", "(0.0, 0.1)"),
     ("numerics.mpi_ranks=0", "numerics.mpi_ranks", "> 0"),
     ("numerics.timestep=-1e-8", "numerics.timestep", ">= 0"),
+    ("numerics.calibrate_friction=1", "numerics.calibrate_friction", "true or false"),
     ("yarn.n_fibers=10", "yarn.n_fibers", "unknown key"),
     ("yarns.n_fibres=10", "yarns", "unknown section"),
 ]

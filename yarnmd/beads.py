@@ -11,7 +11,14 @@ spacing l joined by axial springs. Everything here is SI and free of LAMMPS:
   fraction of critical damping of one bead pair;
 - stretching tension t_0 = prestrain * E pi a^2;
 - sound speed c = sqrt(E / rho) and transit time L / c, the clock of the loading rates;
-- timestep: numerics.timestep, or timestep_fraction * sqrt(m / k) when that is 0.
+- timestep: numerics.timestep, or timestep_fraction * sqrt(m / k) when that is 0;
+- preparation drags b (fix viscous, kg/s), zeta = protocol.preparation_damping (0.5):
+  the stretch drag b = 2 zeta m pi c / L damps the slowest axial mode of a fibre (angular
+  frequency pi c / L) with ratio zeta; the twist drag damps the slowest transverse mode
+  of a fibre under t_0, a string with wave speed c_t = sqrt(prestrain) c, angular
+  frequency pi c_t / L, so b = 2 zeta m pi c_t / L. A larger twist drag overdamps the
+  twist, which then creeps for hundreds of L/c; a smaller stretch drag leaves the axial
+  ringing for as long.
 """
 
 from __future__ import annotations
@@ -36,6 +43,8 @@ class BeadModel:
     transit_time: float       # s, L / c
     timestep: float           # s
     neighbor_skin: float      # m
+    stretch_drag: float       # kg/s, fix viscous coefficient during the stretch
+    twist_drag: float         # kg/s, fix viscous coefficient during the twist
 
     @classmethod
     def from_config(cls, cfg: Config) -> "BeadModel":
@@ -52,7 +61,10 @@ class BeadModel:
                    axial_stiffness=m.young_modulus * area,
                    stretching_tension=cfg.protocol.prestrain * m.young_modulus * area,
                    sound_speed=c, transit_time=y.yarn_length / c, timestep=dt,
-                   neighbor_skin=0.1 * y.fibre_diameter)
+                   neighbor_skin=0.1 * y.fibre_diameter,
+                   stretch_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi * c / y.yarn_length,
+                   twist_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi
+                   * math.sqrt(cfg.protocol.prestrain) * c / y.yarn_length)
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -104,6 +104,35 @@ def run_run(args) -> int:
           f"R = {r['R'] * 1e3:.4g} mm, gamma = {r['gamma']:.3g}")
     print(f"  H = {r['H']:.3g} (mu = 1.13 mu_m; {r['H_mu_m']:.3g} with mu_m): eq. 2 predicts "
           f"T_M/T_0 = {r['eq2_T_M_over_T0']:.4g}, eq. 6b {r['eq6b_T_M_over_T0']:.4g}")
+    cal = r.get("friction_calibration")
+    if cal:
+        print("  bead-chain friction: " + ", ".join(
+            f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
+    return 0
+
+
+def add_calibrate(sub) -> None:
+    p = sub.add_parser("calibrate", help="measure the effective friction of two bead chains sliding past each other")
+    _add_config_args(p)
+    p.add_argument("--friction", type=float, action="append", metavar="MU",
+                   help="Coulomb coefficient to calibrate (repeatable; default: mu_m and twist_friction)")
+    p.set_defaults(func=run_calibrate)
+
+
+def run_calibrate(args) -> int:
+    from .calibration import calibrate_friction
+    from .config import load_config
+
+    cfg = load_config(args.config, args.overrides)
+    mus = args.friction or [cfg.material.friction, cfg.protocol.twist_friction]
+    print(f"bead spacing l = {cfg.yarn.bead_spacing:g} m, d = {cfg.yarn.fibre_diameter:g} m (l/d = "
+          f"{cfg.yarn.bead_spacing / cfg.yarn.fibre_diameter:.3g})")
+    print(f"{'mu_m':>8} {'mu_eff':>8} {'error':>8} {'peak':>8} {'bound':>8}")
+    for mu in mus:
+        c = calibrate_friction(cfg, mu)
+        print(f"{mu:8.4g} {c.effective:8.4g} {c.relative_error:8.1%} {c.peak:8.4g} {c.worst_case:8.4g}")
+    print("mu_eff: mean friction over a slide; peak: largest instantaneous ratio; "
+          "bound: tan(atan mu + asin(l/4a))")
     return 0
 
 
@@ -111,8 +140,8 @@ def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="yarnmd", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"yarnmd {__version__}")
     parser.add_argument("--traceback", action="store_true", help="show the full traceback on errors")
-    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build,run}")
-    for add in (add_config, add_build, add_run):
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build,run,calibrate}")
+    for add in (add_config, add_build, add_run, add_calibrate):
         add(sub)
     return parser
 

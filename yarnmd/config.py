@@ -84,6 +84,9 @@ def _coerce(section: str, f: dataclasses.Field, value):
     elif kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(name, value, "must be an integer")
+    elif kind is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(name, value, "must be true or false")
     elif kind is str:
         if not isinstance(value, str):
             raise ConfigError(name, value, "must be a string")
@@ -196,8 +199,9 @@ class Protocol(_Section):
     stretch_time: float = _param(5.0, "least duration of the stretch stage", "L/c", _positive)
     twist_time: float = _param(20.0, "least duration of the twist stage at twist_friction", "L/c", _positive)
     settle_time: float = _param(5.0, "settling at mu_m, undamped, after the twist", "L/c", _non_negative)
-    preparation_damping_time: float = _param(2.0, "damping time of the viscous drag during stretch and twist "
-                                             "(none during separation)", "L/c", _positive)
+    preparation_damping: float = _param(0.5, "viscous drag during stretch and twist (none during separation): "
+                                        "damping ratio of the slowest transverse mode of a fibre under t_0", "",
+                                        _positive)
     separation_slip: float = _param(0.05, "a fibre has slipped out when it moved this fraction of L relative to "
                                     "the other brush; separation = half the fibres slipped out", "",
                                     _between(0.0, 1.0))
@@ -211,11 +215,13 @@ class Numerics(_Section):
     _name = "numerics"
     timestep: float = _param(0.0, "timestep; 0 means automatic, timestep_fraction * sqrt(m / k)", "s",
                              _non_negative)
-    timestep_fraction: float = _param(0.1, "automatic timestep as a fraction of sqrt(m / k) of a bead and its bond",
+    timestep_fraction: float = _param(0.3, "automatic timestep as a fraction of sqrt(m / k) of a bead and its bond",
                                       "", _between(0.0, 1.0))
     mpi_ranks: int = _param(1, "MPI ranks for yarnmd run", "", _positive)
     chunk_time: float = _param(0.5, "length of one run chunk: measurements, history rows, progress, and how "
                                "fast a run stops cleanly", "L/c", _positive)
+    calibrate_friction: bool = _param(True, "measure the bead-chain friction at mu_m and twist_friction before a "
+                                      "run and report it in result.json", "", None)
     dump_interval: float = _param(10.0, "interval of the per-atom dumps; 0: no dumps", "L/c", _non_negative)
     bead_rotation: str = _param("frozen", "'frozen': beads do not rotate (fix nve), so they cannot roll past "
                                 "friction; 'free': beads rotate (fix nve/sphere)", "", _one_of("frozen", "free"))

@@ -187,10 +187,20 @@ class Simulation:
     def run(self) -> dict:
         """Run every stage not yet done, then write and return result.json's content."""
         self.state = RunState(self.directory, write=is_root())
+        if self.config.numerics.calibrate_friction and "calibration" not in self.state.data:
+            self.state.data["calibration"] = self.calibrate()
+            self.state.save()
         for stage in self.stages():
             if not self.state.done(stage.name):
                 self._run_stage(stage, self.state)
         return self.finish(self.state)
+
+    def calibrate(self) -> dict:
+        """The bead-chain friction at mu_m and at the twisting friction (see yarnmd.calibration)."""
+        from .calibration import calibrate_friction
+
+        mus = {"mu_m": self.config.material.friction, "twist_friction": self.config.protocol.twist_friction}
+        return {name: calibrate_friction(self.config, mu).as_dict() for name, mu in mus.items()}
 
     def _start(self, previous: str | None) -> Engine:
         engine = Engine(self.directory, log_append=(self.directory / "log.lammps").exists())
@@ -237,7 +247,8 @@ class Simulation:
             raise
         progress.close()
         results["wall_time_s"] = time.perf_counter() - wall
-        engine.command(f"undump traj_{stage.name}" if self._dumping else "")
+        if self._dumping:
+            engine.command(f"undump traj_{stage.name}")
         engine.command(f"write_dump all custom {self.directory / (stage.name + '_end.lammpstrj')} "
                        "id mol type xu yu zu fx fy fz modify sort id")
         engine.command(f"write_restart {self.directory / (stage.name + '.restart')}")
@@ -296,7 +307,7 @@ class Simulation:
     def _result_base(self, state: RunState) -> dict:
         return {"status": "running", "config": self.config.to_dict(), "versions": versions(),
                 "geometry": self.geometry.summary(), "beads": self.beads.as_dict(),
-                "stages": state.data["stages"]}
+                "stages": state.data["stages"], "friction_calibration": state.data.get("calibration")}
 
     def finish(self, state: RunState) -> dict:
         """Assemble result.json from the stages' results and the model's predictions."""

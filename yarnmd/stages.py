@@ -76,11 +76,6 @@ def _set_friction(sim, mu: float) -> None:
                        f"cutoff {sim.config.yarn.fibre_diameter:.10g}")
 
 
-def _damping_coefficient(sim) -> float:
-    """fix viscous gamma (kg/s) for a damping time of protocol.preparation_damping_time * L/c."""
-    return sim.beads.bead_mass / (sim.config.protocol.preparation_damping_time * sim.beads.transit_time)
-
-
 def _tension_fixes(sim) -> None:
     """t_0 on every end: +z on the top ends, -z on the bottom ends."""
     t0 = sim.beads.stretching_tension
@@ -115,7 +110,7 @@ class Stretch(Stage):
     def setup(self, sim):
         super().setup(sim)
         _tension_fixes(sim)
-        sim.engine.command(f"fix calm all viscous {_damping_coefficient(sim):.10g}")
+        sim.engine.command(f"fix calm all viscous {sim.beads.stretch_drag:.10g}")
 
     def _strain(self, sim):
         z = sim.positions()[:, 2]
@@ -159,7 +154,7 @@ class Twist(Stage):
         sim.current_friction = sim.config.protocol.twist_friction
         _tension_fixes(sim)
         _twist_fixes(sim)
-        sim.engine.command(f"fix calm all viscous {_damping_coefficient(sim):.10g}")
+        sim.engine.command(f"fix calm all viscous {sim.beads.twist_drag:.10g}")
         self.locked = False
 
     def progress(self, sim):
