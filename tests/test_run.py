@@ -17,12 +17,24 @@ from yarnmd.simulation import RESULT_FILE, STATE_FILE, FolderLock, run
 
 pytestmark = pytest.mark.lammps
 
-TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "numerics.dump_interval=0"]
+TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "numerics.dump_interval=0",
+        "numerics.calibrate_friction=false"]
 
 
 def _run(tmp_path, name, *overrides):
     b = build(load_config(overrides=TINY + list(overrides)), tmp_path / name)
     return run(b.directory, quiet=True)
+
+
+@pytest.fixture(scope="module")
+def twisted_runs(tmp_path_factory):
+    """One turn of nominal twist: frozen beads (the default), rotating beads, and no friction."""
+    tmp = tmp_path_factory.mktemp("twisted")
+    return {
+        "frozen": _run(tmp, "frozen", "protocol.twist_turns=1"),
+        "rolling": _run(tmp, "rolling", "protocol.twist_turns=1", "numerics.bead_rotation=free"),
+        "frictionless": _run(tmp, "frictionless", "protocol.twist_turns=1", "material.friction=0"),
+    }
 
 
 def test_zero_twist_gives_no_amplification(tmp_path):
@@ -32,17 +44,32 @@ def test_zero_twist_gives_no_amplification(tmp_path):
     assert r["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
 
 
-@pytest.mark.slow
-def test_twist_with_friction_amplifies_and_without_friction_does_not(tmp_path):
-    twisted = _run(tmp_path, "twisted", "protocol.twist_turns=1")
-    frictionless = _run(tmp_path, "frictionless", "protocol.twist_turns=1", "material.friction=0")
+def test_twist_with_friction_amplifies(twisted_runs):
+    r = twisted_runs["frozen"]
     # the twist is measured, not taken from the config, and it is a real twist
-    assert 0.5 * 2 * math.pi < twisted["theta"] < 1.2 * 2 * math.pi
+    assert 0.5 * 2 * math.pi < r["theta"] < 1.2 * 2 * math.pi
     # friction amplifies: ln(T_M/T_0) of the order of the paper's 0.75 H
-    assert twisted["ln_T_M_over_T0"] > 0.3
-    assert twisted["ln_T_M_over_T0"] == pytest.approx(0.75 * twisted["H"], rel=0.5)
-    # no friction, no amplification, whatever the twist
-    assert frictionless["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
+    assert r["ln_T_M_over_T0"] > 0.3
+    assert r["ln_T_M_over_T0"] == pytest.approx(0.75 * r["H"], rel=0.5)
+
+
+def test_without_friction_twist_does_not_amplify(twisted_runs):
+    assert twisted_runs["frictionless"]["theta"] > 0.5 * 2 * math.pi
+    assert twisted_runs["frictionless"]["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
+
+
+def test_rolling_beads_bypass_friction_so_beads_do_not_rotate_by_default(twisted_runs):
+    frozen, rolling = twisted_runs["frozen"], twisted_runs["rolling"]
+    assert load_config(overrides=TINY).numerics.bead_rotation == "frozen"
+    # same yarn, same twist: letting beads spin loses most of the amplification
+    assert rolling["ln_T_M_over_T0"] < 0.6 * frozen["ln_T_M_over_T0"]
+
+
+def test_every_run_reports_the_bead_chain_friction(tmp_path):
+    r = _run(tmp_path, "calibrated", "protocol.twist_turns=0", "numerics.calibrate_friction=true")
+    cal = r["friction_calibration"]
+    assert cal["mu_m"]["friction"] == 0.5 and cal["mu_m"]["effective"] == pytest.approx(0.5, rel=0.1)
+    assert cal["twist_friction"]["effective"] < 0.08
 
 
 def test_a_run_killed_during_a_stage_resumes_from_the_last_stage_and_agrees(tmp_path):
@@ -89,3 +116,11 @@ def test_an_unstable_run_fails_naming_the_stage_and_records_it(tmp_path):
 def test_run_on_a_folder_that_is_not_a_build_is_refused(tmp_path):
     with pytest.raises(YarnmdError, match="is not a build folder"):
         run(tmp_path, quiet=True)
+
+
+def test_two_mpi_ranks_agree_with_one(twisted_runs, tmp_path):
+    b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "mpi")
+    r = run(b.directory, quiet=True, ranks=2)
+    assert "on 2 procs" in (b.directory / "log.lammps").read_text()
+    assert r["ln_T_M_over_T0"] == pytest.approx(twisted_runs["frozen"]["ln_T_M_over_T0"], rel=0.05)
+    assert r["theta"] == pytest.approx(twisted_runs["frozen"]["theta"], rel=0.02)

@@ -72,6 +72,8 @@ def add_run(sub) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override one config field when building (repeatable)")
     p.add_argument("-o", "--output", metavar="DIR", help="build folder when building (default: yarn-<config hash>)")
+    p.add_argument("--np", type=int, default=None, metavar="N",
+                   help="MPI ranks, through the mpich wheel's mpiexec (default: numerics.mpi_ranks)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run_run)
 
@@ -81,7 +83,7 @@ def run_run(args) -> int:
 
     from .build import CONFIG_FILE, build
     from .config import load_config
-    from .simulation import run
+    from .simulation import is_root, run
 
     target = Path(args.target) if args.target else None
     if target is not None and target.is_dir():
@@ -97,7 +99,13 @@ def run_run(args) -> int:
         cfg = load_config(target, args.overrides)
         directory = build(cfg, args.output).directory
         print(f"built {directory}/")
-    r = run(directory, quiet=args.quiet)
+    ranks = args.np if args.np is not None else load_config(directory / CONFIG_FILE).numerics.mpi_ranks
+    if ranks < 1:
+        print(f"yarnmd: run: --np = {ranks}: must be >= 1", file=sys.stderr)
+        return 2
+    r = run(directory, quiet=args.quiet, ranks=ranks)
+    if not is_root():
+        return 0
     print(f"{directory}/result.json: T_M/T_0 = {r['T_M_over_T0']:.4g} (ln = {r['ln_T_M_over_T0']:.3f})")
     print(f"  measured theta = {r['theta']:.4g} rad = {r['theta_turns']:.3g} turns "
           f"(nominal {r['theta_nominal'] / (2 * math.pi):.3g}, spread {r['theta_spread']:.2g} rad), "

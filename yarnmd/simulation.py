@@ -209,6 +209,7 @@ class Simulation:
         if previous is None:
             engine.file(self.directory / INPUT_FILE)
         else:
+            engine.command("processors 1 1 *")
             engine.command(f"read_restart {self.directory / (previous + '.restart')}")
             engine.file(self.directory / SETTINGS_FILE)
         engine.command("thermo_style custom step time ke pe\nthermo_modify norm no lost error")
@@ -219,7 +220,8 @@ class Simulation:
         engine = self._start(state.last_done())
         engine.stage = stage.name
         self.current = stage
-        progress = Progress(enabled=engine.is_root and not self.quiet and sys.stderr.isatty())
+        progress = Progress(enabled=engine.is_root and not self.quiet
+                            and (sys.stderr.isatty() or os.environ.get(PROGRESS) == "1"))
         wall = time.perf_counter()
         try:
             self._dump(stage)
@@ -337,9 +339,46 @@ class Simulation:
         return result
 
 
-def run(directory: str | Path, quiet: bool = False) -> dict:
-    """Run (or resume) the build folder ``directory``; returns the content of result.json."""
+LOCK_HELD = "YARNMD_LOCK_HELD"
+PROGRESS = "YARNMD_PROGRESS"
+
+
+def run(directory: str | Path, quiet: bool = False, ranks: int = 1) -> dict:
+    """Run (or resume) the build folder ``directory``; returns the content of result.json.
+
+    With ``ranks`` > 1 the run goes to ``mpiexec -np ranks`` (the mpich wheel's), each rank
+    running this same driver; this process holds the folder lock meanwhile.
+    """
     directory = Path(directory)
     sim = Simulation(directory, quiet=quiet)
-    with FolderLock(sim.directory):
+    if os.environ.get(LOCK_HELD) == str(sim.directory):
         return sim.run()
+    with FolderLock(sim.directory):
+        if ranks <= 1:
+            return sim.run()
+        return _run_mpi(sim.directory, quiet, ranks)
+
+
+def _run_mpi(directory: Path, quiet: bool, ranks: int) -> dict:
+    import json
+    import subprocess
+
+    from .engine import child_environment, mpiexec_executable
+
+    env = child_environment()
+    env[LOCK_HELD] = str(directory)
+    progress = not quiet and sys.stderr.isatty()
+    if progress:
+        env[PROGRESS] = "1"
+    cmd = [mpiexec_executable(), "-np", str(ranks), sys.executable, "-m", "yarnmd.cli", "run", str(directory),
+           "--np", "1"] + (["--quiet"] if quiet else [])
+    # the ranks' own error lines are folded into one message below
+    proc = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=None if progress else subprocess.PIPE,
+                          text=True)
+    result_file = directory / RESULT_FILE
+    result = json.loads(result_file.read_text()) if result_file.exists() else {}
+    if proc.returncode != 0 or result.get("status") != "done":
+        said = [line for line in (proc.stderr or "").splitlines() if line.startswith("yarnmd: ")]
+        cause = result.get("error") or (said[-1].removeprefix("yarnmd: ") if said else f"exit status {proc.returncode}")
+        raise RunFolderError(f"run on {ranks} MPI ranks failed: {cause}")
+    return result
