@@ -124,3 +124,16 @@ def test_two_mpi_ranks_agree_with_one(twisted_runs, tmp_path):
     assert "on 2 procs" in (b.directory / "log.lammps").read_text()
     assert r["ln_T_M_over_T0"] == pytest.approx(twisted_runs["frozen"]["ln_T_M_over_T0"], rel=0.05)
     assert r["theta"] == pytest.approx(twisted_runs["frozen"]["theta"], rel=0.02)
+
+
+def test_displacement_control_zero_twist_and_twist(twisted_runs, tmp_path):
+    pull = ["protocol.separation=displacement"]
+    untwisted = _run(tmp_path, "grips_untwisted", "protocol.twist_turns=0", *pull)
+    twisted = _run(tmp_path, "grips_twisted", "protocol.twist_turns=1", *pull)
+    assert untwisted["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
+    # the peak grip force is amplified by the twist, as in the paper's experiments, and
+    # is of the size the force-controlled protocol finds
+    assert twisted["ln_T_M_over_T0"] > 0.3
+    assert twisted["ln_T_M_over_T0"] == pytest.approx(twisted_runs["frozen"]["ln_T_M_over_T0"], rel=0.35)
+    history = (tmp_path / "grips_twisted" / "history_separate.csv").read_text().splitlines()
+    assert history[0].startswith("step,time,displacement,T,")

@@ -38,6 +38,10 @@ from .errors import YarnmdError
 from .measure import measure_twist
 
 
+#: Displacement mode: the grips reach their speed over this many transit times L/c.
+GRIP_START_TRANSITS = 2.0
+
+
 class StageError(YarnmdError):
     """A stage could not finish: it names the stage and the reason."""
 
@@ -296,6 +300,9 @@ class DisplacementSeparation(Stage):
         sim.current_friction = sim.config.material.friction
         t0 = sim.beads.stretching_tension
         v = p.grip_speed * sim.beads.sound_speed
+        tr = GRIP_START_TRANSITS * sim.beads.transit_time
+        # The grips hold their x, y (and so the twist) and start smoothly: their speed
+        # rises as v (1 - exp(-time / tr)), so the start sends no shock down the yarn.
         sim.engine.command(f"""
             fix stretch_top top_A addforce 0 0 {t0:.10g}
             fix stretch_bottom bottom_B addforce 0 0 {-t0:.10g}
@@ -303,10 +310,17 @@ class DisplacementSeparation(Stage):
             group free subtract all grips
             unfix integrate
             fix integrate free {sim.integrator}
-            fix grip_A bottom_A move linear 0 0 {-v:.10g}
-            fix grip_B top_B move linear 0 0 {v:.10g}
+            variable grip_tau equal time-{self.start_time:.17g}
+            variable grip_dz equal {v:.10g}*(v_grip_tau-{tr:.10g}*(1-exp(-v_grip_tau/{tr:.10g})))
+            variable grip_vz equal {v:.10g}*(1-exp(-v_grip_tau/{tr:.10g}))
+            variable grip_minus_dz equal -v_grip_dz
+            variable grip_minus_vz equal -v_grip_vz
+            variable grip_zero equal 0
+            fix grip_A bottom_A move variable v_grip_zero v_grip_zero v_grip_minus_dz v_grip_zero v_grip_zero v_grip_minus_vz
+            fix grip_B top_B move variable v_grip_zero v_grip_zero v_grip_dz v_grip_zero v_grip_zero v_grip_vz
             compute grip_force_A bottom_A reduce sum fz
             compute grip_force_B top_B reduce sum fz
+            fix grip_force all ave/time 1 {sim.chunk_steps} {sim.chunk_steps} c_grip_force_A c_grip_force_B
         """)
         self.z0 = sim.positions()[:, 2].copy()
         self.speed = v
@@ -322,12 +336,13 @@ class DisplacementSeparation(Stage):
         sim.engine.run(sim.chunk_steps, setup=not self.history)
         e = sim.engine
         # The yarn pulls the grips back: up on brush A's bottom grip, down on brush B's top
-        # grip. T is the mean of the two (they agree in a quasi-static pull).
-        force = 0.5 * (e.lmp.extract_compute("grip_force_A", 0, 0) - e.lmp.extract_compute("grip_force_B", 0, 0))
+        # grip. T is the mean of the two (they agree in a quasi-static pull), each averaged
+        # over the last chunk, since the instantaneous grip force rings with the waves.
+        force = 0.5 * (e.lmp.extract_fix("grip_force", 0, 1, 0) - e.lmp.extract_fix("grip_force", 0, 1, 1))
         T0 = sim.geometry.n_fibres * sim.beads.stretching_tension / 2
         slips = fibre_slips(sim, self.z0, sim.positions()[:, 2])
         threshold = sim.config.protocol.separation_slip * sim.geometry.length
-        row = {"step": e.step, "time": e.time, "displacement": 2 * self.speed * (e.time - self.start_time),
+        row = {"step": e.step, "time": e.time, "displacement": 2 * e.variable("grip_dz"),
                "T": force, "T_over_T0": force / T0, "median_slip": float(np.median(slips)),
                "slipped_fraction": float(np.mean(slips > threshold)), "kinetic_energy": e.thermo("ke")}
         self.history.append(row)
