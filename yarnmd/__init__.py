@@ -9,12 +9,17 @@ The way from a config to results, one module per step::
     lammps_input.py  the LAMMPS input script, from templates/
     build.py         yarnmd build: all of the above into one folder
     model.py         the paper's analytic model (eq. 2, 5, 6b, 7b, H_c, R_opt)
+    measure.py       twist, radius, gamma, H from bead positions
+    calibration.py   effective friction of the bead chains
+    stages.py        stretch, twist, separate (force or displacement)
+    simulation.py    yarnmd run: the stage loop; engine.py: the only lammps import
 
 Notebook use::
 
     import yarnmd
     cfg = yarnmd.load_config(overrides=["yarn.n_fibres=20"])
     b = yarnmd.build(cfg, "my-yarn")
+    result = yarnmd.run("my-yarn")
 """
 
 __version__ = "0.1.0"
@@ -23,6 +28,7 @@ from .build import Build, build  # noqa: E402
 from .config import Config, load_config  # noqa: E402
 from .errors import ConfigError, YarnmdError  # noqa: E402
 from .geometry import YarnGeometry, build_geometry  # noqa: E402
+from .simulation import run  # noqa: E402
 
 __all__ = ["Build", "Config", "ConfigError", "YarnGeometry", "YarnmdError", "build", "build_geometry",
-           "load_config", "__version__"]
+           "load_config", "run", "__version__"]

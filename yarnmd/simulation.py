@@ -128,7 +128,7 @@ class Progress:
         from tqdm import tqdm
 
         self.bar = tqdm(total=round(expected, 1), desc=f"{stage:>8}", unit="L/c", file=sys.stderr,
-                        bar_format="{desc} |{bar}| {n:.1f}/{total:.1f} L/c [{elapsed}<{remaining}] {postfix}",
+                        bar_format="{desc} |{bar}| {n:.1f}/{total:.1f} L/c [{elapsed}<{remaining}]{postfix}",
                         leave=True)
         self.last = 0.0
 
@@ -188,6 +188,8 @@ class Simulation:
         """Run every stage not yet done, then write and return result.json's content."""
         self.state = RunState(self.directory, write=is_root())
         if self.config.numerics.calibrate_friction and "calibration" not in self.state.data:
+            if is_root() and not self.quiet and (sys.stderr.isatty() or os.environ.get(PROGRESS) == "1"):
+                print("calibrating the bead-chain friction ...", file=sys.stderr)
             self.state.data["calibration"] = self.calibrate()
             self.state.save()
         for stage in self.stages():
