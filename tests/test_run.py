@@ -137,3 +137,28 @@ def test_displacement_control_zero_twist_and_twist(twisted_runs, tmp_path):
     assert twisted["ln_T_M_over_T0"] == pytest.approx(twisted_runs["frozen"]["ln_T_M_over_T0"], rel=0.35)
     history = (tmp_path / "grips_twisted" / "history_separate.csv").read_text().splitlines()
     assert history[0].startswith("step,time,displacement,T,")
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_dumps_read_with_mdanalysis_with_fibres_and_forces(tmp_path):
+    import MDAnalysis as mda
+    import numpy as np
+
+    b = build(load_config(overrides=TINY + ["protocol.twist_turns=0", "numerics.dump_interval=2"]), tmp_path / "d")
+    run(b.directory, quiet=True)
+    u = mda.Universe(str(b.directory / "stretch_end.lammpstrj"), format="LAMMPSDUMP",
+                     lammps_coordinate_convention="unwrapped", additional_columns=["fz"])
+    assert len(u.atoms) == b.geometry.n_beads
+    assert np.array_equal(u.atoms.resids, b.geometry.fibre + 1)
+    # the stretched fibres are longer than built, by the prestrain
+    z = u.atoms.positions[:, 2].astype(float)
+    g = b.geometry
+    span = (z[g.top_ends] - z[g.bottom_ends]) / (g.positions[g.top_ends, 2] - g.positions[g.bottom_ends, 2])
+    assert np.median(span - 1) == pytest.approx(1e-3, rel=0.05)
+    # the stretched yarn is at rest: the total force on the end beads, the pull t_0 less
+    # the bond's tension, is tiny against t_0
+    fz = u.trajectory.ts.data["fz"]
+    assert np.abs(fz[g.top_ends]).max() < 1e-3 * b.beads.stretching_tension
+    trajectory = mda.Universe(str(b.directory / "twist.lammpstrj"), format="LAMMPSDUMP",
+                              lammps_coordinate_convention="unwrapped")
+    assert len(trajectory.trajectory) >= 2

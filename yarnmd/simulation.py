@@ -253,8 +253,11 @@ class Simulation:
         results["wall_time_s"] = time.perf_counter() - wall
         if self._dumping:
             engine.command(f"undump traj_{stage.name}")
-        engine.command(f"write_dump all custom {self.directory / (stage.name + '_end.lammpstrj')} "
-                       "id mol type xu yu zu fx fy fz modify sort id")
+        end_dump = self.directory / f"{stage.name}_end.lammpstrj"
+        partial = end_dump.with_name(f".{end_dump.name}.partial")
+        engine.command(f"write_dump all custom {partial} id mol type xu yu zu fx fy fz modify sort id")
+        if engine.is_root:
+            os.replace(partial, end_dump)  # a kill never leaves a truncated final frame
         engine.command(f"write_restart {self.directory / (stage.name + '.restart')}")
         state.mark_done(stage.name, results)
         engine.close()
