@@ -162,3 +162,19 @@ def test_dumps_read_with_mdanalysis_with_fibres_and_forces(tmp_path):
     trajectory = mda.Universe(str(b.directory / "twist.lammpstrj"), format="LAMMPSDUMP",
                               lammps_coordinate_convention="unwrapped")
     assert len(trajectory.trajectory) >= 2
+
+
+def test_a_missing_lammps_style_fails_in_one_line_naming_stage_and_cause(tmp_path):
+    from yarnmd.lammps_input import read_template
+
+    templates = tmp_path / "templates"
+    templates.mkdir()
+    (templates / "settings.lmp").write_text(read_template("settings.lmp").replace(
+        "fix             integrate all @{integrator}", "fix             integrate all nve/nowhere"))
+    b = build(load_config(overrides=TINY), tmp_path / "bad", template_dir=templates)
+    with pytest.raises(YarnmdError) as err:
+        run(b.directory, quiet=True)
+    message = str(err.value)
+    assert "\n" not in message
+    assert message.startswith("stage stretch: LAMMPS: ERROR: Unrecognized fix style 'nve/nowhere'")
+    assert json.loads((b.directory / RESULT_FILE).read_text())["failed_stage"] == "stretch"

@@ -204,10 +204,10 @@ class Simulation:
         mus = {"mu_m": self.config.material.friction, "twist_friction": self.config.protocol.twist_friction}
         return {name: calibrate_friction(self.config, mu).as_dict() for name, mu in mus.items()}
 
-    def _start(self, previous: str | None) -> Engine:
+    def _start(self, previous: str | None, stage: str) -> Engine:
         engine = Engine(self.directory, log_append=(self.directory / "log.lammps").exists())
         self.engine = engine
-        engine.stage = "setup"
+        engine.stage = stage
         if previous is None:
             engine.file(self.directory / INPUT_FILE)
         else:
@@ -219,13 +219,13 @@ class Simulation:
         return engine
 
     def _run_stage(self, stage: Stage, state: RunState) -> None:
-        engine = self._start(state.last_done())
-        engine.stage = stage.name
         self.current = stage
-        progress = Progress(enabled=engine.is_root and not self.quiet
+        progress = Progress(enabled=is_root() and not self.quiet
                             and (sys.stderr.isatty() or os.environ.get(PROGRESS) == "1"))
         wall = time.perf_counter()
+        engine = None
         try:
+            engine = self._start(state.last_done(), stage.name)
             self._dump(stage)
             stage.setup(self)
             progress.start(stage.name, self._expected_transits(stage))
@@ -244,10 +244,11 @@ class Simulation:
             results = stage.teardown(self)
         except (EngineError, StageError) as exc:
             progress.close()
-            if engine.is_root:
+            if is_root():
                 self._write_history(stage)
                 self._record_failure(stage.name, str(exc))
-            engine.close()
+            if engine is not None:
+                engine.close()
             raise
         progress.close()
         results["wall_time_s"] = time.perf_counter() - wall
