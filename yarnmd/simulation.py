@@ -332,6 +332,8 @@ class Simulation:
             "theta": theta, "theta_spread": tw["theta_spread"], "theta_turns": theta / (2 * math.pi),
             "theta_nominal": 2 * math.pi * self.config.protocol.twist_turns,
             "gamma": tw["gamma"], "H_mu_m": H_mu_m, "H": H,
+            "theta_at_t_M": sep.get("twist_at_t_M", {}).get("theta"),
+            "R_at_t_M": sep.get("twist_at_t_M", {}).get("R"),
             "t0": sep["t0"], "t_M": sep["t_M"], "T_0": sep["T_0"], "T_M": sep["T_M"],
             "T_M_over_T0": sep["t_M_over_t0"],
             "ln_T_M_over_T0": math.log(sep["t_M_over_t0"]) if sep["t_M_over_t0"] > 0 else float("nan"),
