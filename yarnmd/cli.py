@@ -144,12 +144,46 @@ def run_calibrate(args) -> int:
     return 0
 
 
+def add_analyze(sub) -> None:
+    p = sub.add_parser("analyze", help="T_M against H over run folders, the fit to eq. 2, figures and a report")
+    p.add_argument("runs", nargs="+", metavar="DIR", help="run folders or glob patterns ('runs/*')")
+    p.add_argument("-o", "--output", metavar="OUT", default="analysis",
+                   help="folder for results.csv, fit.json, figures and report.md (default: analysis)")
+    p.add_argument("--json", action="store_true", help="print one JSON object per run instead of the table")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.set_defaults(func=run_analyze)
+
+
+def run_analyze(args) -> int:
+    import json
+
+    from .analysis import Analysis
+    from .report import summary_lines
+
+    a = Analysis(args.runs).compute()
+    report = a.write(args.output, figures=not args.no_figures)
+    if args.json:
+        for record in a.json_records():
+            print(json.dumps(record))
+    elif a.rows:
+        cols = ["N", "mu_m", "L_over_R", "theta_turns", "gamma", "H", "T_M_over_T0", "ln_T_M_over_T0", "eq2_ln",
+                "eq6b_ln"]
+        table = a.table.set_index("run")[cols]
+        table.index = [__import__("pathlib").Path(r).name for r in table.index]
+        print(table.to_string(float_format=lambda v: f"{v:.4g}"))
+    for line in summary_lines(a):
+        print(line, file=sys.stderr if args.json else sys.stdout)
+    if not args.json:
+        print(f"wrote {report} and results.csv in {args.output}/")
+    return 0 if a.rows else 1
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="yarnmd", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"yarnmd {__version__}")
     parser.add_argument("--traceback", action="store_true", help="show the full traceback on errors")
-    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build,run,calibrate}")
-    for add in (add_config, add_build, add_run, add_calibrate):
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build,run,analyze,calibrate}")
+    for add in (add_config, add_build, add_run, add_analyze, add_calibrate):
         add(sub)
     return parser
 

@@ -1,0 +1,133 @@
+"""yarnmd analyze: the fit on synthetic data, eq. 5 on synthetic tensions, the command on real runs."""
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from yarnmd import model
+from yarnmd.analysis import JSON_KEYS, PAPER_ALPHA, Analysis, fit_twist_law
+from yarnmd.tension import local_exponents, tension_profiles
+
+
+def synthetic_table(alpha, noise=0.0, seed=0, n=8):
+    rng = np.random.default_rng(seed)
+    theta = np.linspace(0, 20, n)
+    R, L, mu = 2e-3, 0.12, 0.5
+    x = mu * theta ** 2 * R / L
+    ln = alpha * x + rng.normal(scale=noise, size=n)
+    H = model.hercules_number(1.13 * mu, theta, R, L)
+    return pd.DataFrame({"mu_m": mu, "theta": theta, "R": R, "L": L, "ln_T_M_over_T0": ln,
+                         "eq2_ln": np.log(model.amplification_eq2(H)),
+                         "eq6b_ln": np.log(model.amplification_continuous(H))})
+
+
+def test_fit_recovers_a_known_alpha_with_an_honest_uncertainty():
+    estimates = []
+    for seed in range(20):
+        fit = fit_twist_law(synthetic_table(0.6, noise=0.05, seed=seed))
+        estimates.append((fit.alpha, fit.stderr))
+    alphas = np.array([a for a, _ in estimates])
+    assert alphas.mean() == pytest.approx(0.6, abs=0.01)
+    # the quoted standard error matches the scatter of the estimates
+    assert np.mean([s for _, s in estimates]) == pytest.approx(alphas.std(), rel=0.5)
+
+
+def test_verdict_agrees_only_when_the_numbers_do():
+    exact = fit_twist_law(synthetic_table(PAPER_ALPHA))
+    assert exact.agrees and exact.verdict.startswith("agrees with eq. 2")
+    assert exact.rms_eq2 < 0.01  # data on eq. 2 have no residual against it
+    low = fit_twist_law(synthetic_table(0.5, noise=0.02))
+    assert not low.agrees and low.verdict.startswith("disagrees")
+    assert low.ratio_to_paper == pytest.approx(0.5 / PAPER_ALPHA, abs=0.02)
+    noisy = fit_twist_law(synthetic_table(PAPER_ALPHA * 1.3, noise=0.5))
+    assert not noisy.agrees  # 30 % off: never "agrees", however wide the error bar
+    one = fit_twist_law(synthetic_table(PAPER_ALPHA, n=2))
+    assert one.n_twisted == 1 and one.verdict.startswith("cannot tell")
+
+
+def test_eq5_exponent_of_synthetic_helices_gives_back_mu():
+    # helices at radius r, pitch p: tension t0 exp(mu r z / p^2) along z
+    mu, L, theta, t0 = 0.6, 0.1, 12.0, 0.8
+    p = L / theta
+    radii = np.array([0.8e-3, 1.5e-3, 2.2e-3])
+    z = np.linspace(0, L, 201)
+    pos, fibre, atoms = [], [], []
+    for k, r in enumerate(radii):
+        phi = z / p + k
+        pos.append(np.column_stack([r * np.cos(phi), r * np.sin(phi), z]))
+        fibre.append(np.full(len(z), k))
+    pos, fibre = np.concatenate(pos), np.concatenate(fibre)
+    bonds = []
+    for k, r in enumerate(radii):
+        first = k * len(z)
+        for j in range(len(z) - 1):
+            zm = 0.5 * (z[j] + z[j + 1])
+            bonds.append((first + j + 1, first + j + 2, t0 * math.exp(mu * r * zm / p ** 2)))
+    bonds = pd.DataFrame(bonds, columns=["atom1", "atom2", "tension"])
+    exps = local_exponents(tension_profiles(pos, fibre, bonds), np.full(3, theta), L)
+    assert exps["mu_eq5"].to_numpy() == pytest.approx(mu, rel=0.01)
+    # bond midpoints lie on chords, a hair inside the helix: r cos(dphi / 2)
+    assert exps["r"].to_numpy() == pytest.approx(radii, rel=3e-3)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """A twisted and an untwisted tiny run, a failed one, an unfinished one, one with a file lost."""
+    from yarnmd.build import build
+    from yarnmd.config import load_config
+    from yarnmd.simulation import run
+
+    tmp = tmp_path_factory.mktemp("analyze")
+    tiny = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "numerics.dump_interval=0",
+            "numerics.calibrate_friction=false"]
+    for name, extra in (("twisted", ["protocol.twist_turns=1"]), ("straight", ["protocol.twist_turns=0"])):
+        run(build(load_config(overrides=tiny + extra), tmp / "runs" / name).directory, quiet=True)
+    failed = build(load_config(overrides=tiny + ["numerics.timestep=2e-6"]), tmp / "runs" / "failed")
+    with pytest.raises(Exception):
+        run(failed.directory, quiet=True)
+    build(load_config(overrides=tiny), tmp / "runs" / "unfinished")
+    shutil.copytree(tmp / "runs" / "twisted", tmp / "runs" / "lost")
+    (tmp / "runs" / "lost" / "twist_end.lammpstrj").unlink()
+    return tmp
+
+
+@pytest.mark.lammps
+def test_analyze_recomputes_the_twist_from_the_dumps(runs):
+    a = Analysis([runs / "runs" / "twisted"]).compute()
+    (row,) = a.json_records()
+    result = json.loads((runs / "runs" / "twisted" / "result.json").read_text())
+    assert row["theta"] == pytest.approx(result["theta"], rel=1e-4)
+    assert row["R"] == pytest.approx(result["R"], rel=1e-4)
+    assert row["T_M_over_T0"] == pytest.approx(result["T_M_over_T0"], rel=1e-9)
+    # eq. 5 measured on the fibres: the exponent is of the order of mu_m r / p^2
+    assert 0.3 < row["mu_eq5"] < 1.2
+
+
+@pytest.mark.lammps
+def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipped(runs):
+    out = runs / "out"
+    proc = subprocess.run([sys.executable, "-m", "yarnmd.cli", "analyze", str(runs / "runs" / "*"), "-o", str(out),
+                           "--json"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    records = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert sorted(r["run"].split("/")[-1] for r in records) == ["straight", "twisted"]
+    for r in records:
+        assert set(JSON_KEYS) <= set(r)
+    assert "skipped" in proc.stderr
+    for name, why in (("failed", "failed in stage stretch"), ("unfinished", "not finished"),
+                      ("lost", "twist_end.lammpstrj is missing")):
+        assert f"{name}: {why}" in proc.stderr
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == 2
+    for fig in ("fig1d_histories", "fig1e_peak_vs_twist", "fig2a_ln_vs_gamma2", "fig2c_collapse", "fig2g_yarn",
+                "eq5_tension_exponents"):
+        assert (out / f"{fig}.png").stat().st_size > 1000 and (out / f"{fig}.pdf").exists()
+    report = (out / "report.md").read_text()
+    assert "verdict: cannot tell" in report  # one twisted run is not a twist law
+    assert "![fig2c_collapse](fig2c_collapse.png)" in report

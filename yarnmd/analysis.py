@@ -1,0 +1,261 @@
+"""``yarnmd analyze``: from run folders to T_M against H, checked against the paper.
+
+No LAMMPS here. For each run folder:
+
+- ``result.json`` says whether the run is done (partial and failed runs are listed with
+  the reason and skipped);
+- the twist theta (per fibre, median and spread), the radius R, gamma and H are
+  recomputed from the positions in ``twist_end.lammpstrj`` (read with MDAnalysis), and
+  again at t_M from ``separate_end.lammpstrj``;
+- t_0 and t_M come from ``history_separate.csv`` (read with pandas): in force mode t_M is
+  the applied tension when the brushes separated, in displacement mode T_M is the peak
+  grip force;
+- the tension profile along each fibre comes from ``separate_end_bonds.dump`` (see
+  :mod:`yarnmd.tension`).
+
+Across runs, :func:`fit_twist_law` fits ln(T_M/T_0) = alpha mu_m theta^2 R / L through the
+origin and compares alpha with the paper's simulation value 0.75 x 1.13 = 0.85.
+
+    a = Analysis(["runs/*"]).compute()
+    a.table            # pandas DataFrame, one row per run
+    a.fit.verdict      # one line
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import model
+from .config import load_config
+from .measure import measure_twist
+
+#: The paper's collapse coefficient for its simulations, ln(T_M/T_0) = 0.75 H with
+#: mu = 1.13 mu_m, written as alpha in ln(T_M/T_0) = alpha mu_m theta^2 R / L.
+PAPER_ALPHA = model.EQ2_SLOPE * model.MU_OVER_MU_M_SIMULATION
+#: Runs with mu_m theta^2 R / L below this count as untwisted in the fit's run count.
+TWISTED = 0.05
+
+#: The keys ``yarnmd analyze --json`` prints for every run, at least.
+JSON_KEYS = ["run", "N", "L", "R", "mu_m", "theta", "gamma", "H", "t0", "t_M", "T_M_over_T0"]
+
+
+class SkipRun(Exception):
+    """A run that cannot be analysed; the message says why."""
+
+
+def find_runs(patterns) -> list[Path]:
+    """Expand folders and glob patterns into run folders (those with a config.toml)."""
+    found = []
+    for pattern in patterns:
+        matches = sorted(glob.glob(str(pattern))) or [str(pattern)]
+        for m in matches:
+            p = Path(m)
+            if p not in found:
+                found.append(p)
+    return found
+
+
+def read_positions(dump: Path):
+    """(positions (M, 3) in m, fibre index (M,), brush index (M,)) of a one-frame dump."""
+    import MDAnalysis as mda
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(dump), format="LAMMPSDUMP", lammps_coordinate_convention="unwrapped")
+        u.trajectory[-1]
+        order = np.argsort(u.atoms.ids)
+        positions = u.atoms.positions[order].astype(float)
+        fibre = u.atoms.resids[order].astype(int) - 1
+        brush = u.atoms.types[order].astype(int) - 1
+    return positions, fibre, brush
+
+
+def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
+    """One row of the results table for the run in ``folder``; raises SkipRun if it cannot."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise SkipRun("not a folder")
+    if not (folder / "config.toml").exists():
+        raise SkipRun("not a yarnmd build folder (no config.toml)")
+    result_file = folder / "result.json"
+    if not result_file.exists():
+        state = folder / "state.json"
+        done = list(json.loads(state.read_text())["stages"]) if state.exists() else []
+        raise SkipRun(f"not finished (stages done: {', '.join(done) or 'none'})")
+    try:
+        result = json.loads(result_file.read_text())
+    except json.JSONDecodeError as exc:
+        raise SkipRun(f"result.json is not valid JSON ({exc})") from None
+    if result.get("status") != "done":
+        raise SkipRun(f"{result.get('status', 'unknown status')} in stage {result.get('failed_stage', '?')}: "
+                      f"{result.get('error', '')}".rstrip(": "))
+    for name in ("twist_end.lammpstrj", "separate_end.lammpstrj", "history_separate.csv"):
+        if not (folder / name).exists():
+            raise SkipRun(f"{name} is missing")
+    cfg = load_config(folder / "config.toml")
+    d = cfg.yarn.fibre_diameter
+    positions, fibre, brush = read_positions(folder / "twist_end.lammpstrj")
+    twist = measure_twist(positions, fibre, d)
+    at_peak_positions, _, _ = read_positions(folder / "separate_end.lammpstrj")
+    at_peak = measure_twist(at_peak_positions, fibre, d)
+    history = pd.read_csv(folder / "history_separate.csv")
+    beads = result["beads"]
+    t0 = beads["stretching_tension"]
+    n = cfg.yarn.n_fibres
+    if cfg.protocol.separation == "force":
+        t_M = float(history["t"].iloc[-1])
+        ratio = t_M / t0
+    else:
+        T_M = float(history["T"].max())
+        ratio = T_M / (n * t0 / 2)
+        t_M = 2 * T_M / n
+    mu_m = cfg.material.friction
+    theta, R, L = twist.twist_angle, twist.radius, twist.length
+    H = float(model.hercules_number(model.MU_OVER_MU_M_SIMULATION * mu_m, theta, R, L))
+    cal = (result.get("friction_calibration") or {}).get("mu_m") or {}
+    row = {
+        "run": str(folder), "separation": cfg.protocol.separation, "N": n, "L": L, "R": R, "L_over_R": L / R,
+        "mu_m": mu_m, "mu_eff_chain": cal.get("effective", float("nan")),
+        "theta": theta, "theta_spread": twist.twist_spread, "theta_turns": theta / (2 * math.pi),
+        "theta_nominal": 2 * math.pi * cfg.protocol.twist_turns, "theta_at_t_M": at_peak.twist_angle,
+        "gamma": twist.twist_rate, "H": H, "H_mu_m": float(model.hercules_number(mu_m, theta, R, L)),
+        "t0": t0, "t_M": t_M, "T_M_over_T0": ratio, "ln_T_M_over_T0": math.log(ratio),
+        "eq2_ln": math.log(model.amplification_eq2(H)), "eq6b_ln": math.log(model.amplification_continuous(H)),
+        "steps": sum(result["steps"].values()), "wall_time_s": sum(v or 0 for v in result["wall_time_s"].values()),
+    }
+    if profiles and (folder / "separate_end_bonds.dump").exists():
+        from .tension import local_exponents, read_bond_dump, tension_profiles
+
+        bonds = read_bond_dump(folder / "separate_end_bonds.dump")
+        fibre_brush = np.array([brush[fibre == k][0] for k in range(n)])
+        exps = local_exponents(tension_profiles(at_peak_positions, fibre, bonds), at_peak.fibre_twist, L,
+                               brush=fibre_brush)
+        row["mu_eq5"] = float(np.nanmedian(exps["mu_eq5"])) if exps["mu_eq5"].notna().any() else float("nan")
+        row["_exponents"] = exps
+    row["_history"] = history
+    row["_positions"] = (positions, brush)
+    return row
+
+
+@dataclass
+class TwistLawFit:
+    """ln(T_M/T_0) = alpha mu_m theta^2 R / L, fitted through the origin by least squares."""
+
+    alpha: float
+    stderr: float
+    n_runs: int
+    n_twisted: int
+    rms_eq2: float     # rms of ln(T_M/T_0) - ln(eq. 2)
+    rms_eq6b: float    # rms of ln(T_M/T_0) - ln(eq. 6b)
+
+    @property
+    def ratio_to_paper(self) -> float:
+        return self.alpha / PAPER_ALPHA
+
+    @property
+    def agrees(self) -> bool:
+        """The paper's 0.85 within alpha +- 2 stderr, and alpha within 15 % of it."""
+        if self.n_twisted < 2 or not math.isfinite(self.stderr):
+            return False
+        return abs(self.alpha - PAPER_ALPHA) <= 2 * self.stderr and abs(self.ratio_to_paper - 1) <= 0.15
+
+    @property
+    def verdict(self) -> str:
+        if self.n_twisted < 2:
+            return (f"cannot tell: {self.n_twisted} twisted run(s); the twist law needs at least two "
+                    f"(alpha = {self.alpha:.3g} from what there is)")
+        numbers = (f"alpha = {self.alpha:.3f} +- {self.stderr:.3f} from {self.n_runs} runs, "
+                   f"{self.ratio_to_paper:.0%} of the paper's {PAPER_ALPHA:.3f}")
+        if self.agrees:
+            return f"agrees with eq. 2: {numbers}"
+        return f"disagrees with eq. 2: {numbers}"
+
+    def as_dict(self) -> dict:
+        return {"alpha": self.alpha, "alpha_stderr": self.stderr, "alpha_over_paper": self.ratio_to_paper,
+                "paper_alpha": PAPER_ALPHA, "n_runs": self.n_runs, "n_twisted": self.n_twisted,
+                "rms_residual_eq2": self.rms_eq2, "rms_residual_eq6b": self.rms_eq6b,
+                "agrees": self.agrees, "verdict": self.verdict}
+
+
+def fit_twist_law(table: pd.DataFrame) -> TwistLawFit:
+    """Fit alpha over the runs of ``table`` (columns mu_m, theta, R, L, ln_T_M_over_T0, eq2_ln, eq6b_ln)."""
+    x = (table["mu_m"] * table["theta"] ** 2 * table["R"] / table["L"]).to_numpy(float)
+    y = table["ln_T_M_over_T0"].to_numpy(float)
+    n = len(x)
+    sxx = float(np.sum(x * x))
+    alpha = float(np.sum(x * y) / sxx) if sxx > 0 else float("nan")
+    if n >= 2 and sxx > 0:
+        stderr = math.sqrt(float(np.sum((y - alpha * x) ** 2)) / (n - 1) / sxx)
+    else:
+        stderr = float("nan")
+    rms = lambda r: float(np.sqrt(np.mean(np.square(r)))) if n else float("nan")  # noqa: E731
+    return TwistLawFit(alpha=alpha, stderr=stderr, n_runs=n, n_twisted=int(np.sum(x > TWISTED)),
+                       rms_eq2=rms(y - table["eq2_ln"].to_numpy(float)),
+                       rms_eq6b=rms(y - table["eq6b_ln"].to_numpy(float)))
+
+
+@dataclass
+class Analysis:
+    """The analysis of a set of run folders. ``compute()`` returns self; results after it."""
+
+    patterns: list
+    profiles: bool = True
+    rows: list = field(default_factory=list, init=False)
+    skipped: list = field(default_factory=list, init=False)
+    _fit: TwistLawFit | None = field(default=None, init=False)
+
+    def compute(self) -> "Analysis":
+        self.rows, self.skipped = [], []
+        for folder in find_runs(self.patterns):
+            try:
+                self.rows.append(analyze_run(folder, profiles=self.profiles))
+            except SkipRun as exc:
+                self.skipped.append((str(folder), str(exc)))
+            except (OSError, ValueError, KeyError, IndexError) as exc:
+                self.skipped.append((str(folder), f"unreadable: {type(exc).__name__}: {exc}"))
+        self._fit = fit_twist_law(self.table) if self.rows else None
+        return self
+
+    def _need(self):
+        if self._fit is None and not self.rows and not self.skipped:
+            raise RuntimeError("Analysis.compute() has not been called")
+
+    @property
+    def table(self) -> pd.DataFrame:
+        """One row per analysed run (public columns only)."""
+        self._need()
+        return pd.DataFrame([{k: v for k, v in r.items() if not k.startswith("_")} for r in self.rows])
+
+    @property
+    def fit(self) -> TwistLawFit | None:
+        self._need()
+        return self._fit
+
+    def json_records(self) -> list[dict]:
+        return [{k: v for k, v in r.items() if not k.startswith("_")} for r in self.rows]
+
+    def write(self, out: str | Path, figures: bool = True) -> Path:
+        """results.csv, fit.json, figures and report.md into ``out``; returns the report path."""
+        from .files import atomic_write_json, atomic_write_text
+
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / "results.csv", self.table.to_csv(index=False, float_format="%.6g"))
+        atomic_write_json(out / "fit.json", {"fit": self.fit.as_dict() if self.fit else None,
+                                             "skipped": [{"run": r, "reason": why} for r, why in self.skipped]})
+        made = []
+        if figures and self.rows:
+            from . import plots
+
+            made = plots.analysis_figures(self, out)
+        from .report import write_report
+
+        return write_report(self, out, made)

@@ -1,0 +1,169 @@
+"""All of yarnmd's matplotlib: the paper's figures from an analysis.
+
+Each function takes ``ax=None`` (a new figure sized for a paper column when None) and
+returns the Axes. :func:`analysis_figures` draws them all and saves PNG and PDF.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import model
+
+COLUMN = (3.4, 2.6)  # inches: one column of a two-column journal
+
+
+def _axes(ax, size=COLUMN):
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=size, constrained_layout=True)
+    return ax
+
+
+def _groups(table):
+    """(label, rows) per (mu_m, N), with a marker each."""
+    markers = "o^svD<>p*h"
+    for i, ((mu, n), rows) in enumerate(table.groupby(["mu_m", "N"])):
+        yield f"$\\mu_m$ = {mu:g}, N = {n}", rows, markers[i % len(markers)]
+
+
+def plot_histories(rows, ax=None):
+    """Applied tension t/t_0 against time (force mode) or grip force T/T_0 against grip
+    displacement (displacement mode), one curve per run (the paper's fig. 1d)."""
+    ax = _axes(ax)
+    for r in rows:
+        h = r["_history"]
+        label = f"{r['theta_turns']:.2g} turns, $\\mu_m$ = {r['mu_m']:g}"
+        if r["separation"] == "force":
+            time_ms = (h["time"] - h["time"].iloc[0]) * 1e3
+            ax.plot(time_ms, h["t_over_t0"], label=label)
+            ax.set_xlabel("time since separation began $\\tau$ (ms)")
+            ax.set_ylabel("applied tension $t/t_0$")
+        else:
+            ax.plot(h["displacement"] * 1e3, h["T_over_T0"], label=label)
+            ax.set_xlabel("grip displacement (mm)")
+            ax.set_ylabel("grip force $T/T_0$")
+    ax.legend(fontsize=6)
+    return ax
+
+
+def plot_peak_against_twist(table, ax=None):
+    """T_M/T_0 against the measured twist in turns (the paper's fig. 1e)."""
+    ax = _axes(ax)
+    for label, rows, m in _groups(table):
+        rows = rows.sort_values("theta_turns")
+        ax.plot(rows["theta_turns"], rows["T_M_over_T0"], m + ":", label=label)
+    ax.set_xlabel("twist $\\theta/2\\pi$ (turns, measured)")
+    ax.set_ylabel("$T_M/T_0$")
+    ax.set_yscale("log")
+    ax.legend(fontsize=6)
+    return ax
+
+
+def plot_against_gamma_squared(table, ax=None):
+    """ln(T_M/T_0) against gamma^2 (the paper's fig. 2a)."""
+    ax = _axes(ax)
+    for label, rows, m in _groups(table):
+        ax.plot(rows["gamma"] ** 2, rows["ln_T_M_over_T0"], m, label=label)
+    ax.set_xlabel("$\\gamma^2 = (R\\theta/L)^2$")
+    ax.set_ylabel("$\\ln(T_M/T_0)$")
+    ax.legend(fontsize=6)
+    return ax
+
+
+def plot_against_length(table, ax=None):
+    """ln(T_M/T_0) against L/R (the paper's fig. 2b)."""
+    ax = _axes(ax)
+    for label, rows, m in _groups(table):
+        ax.plot(rows["L_over_R"], rows["ln_T_M_over_T0"], m, label=label)
+    ax.set_xlabel("$L/R$")
+    ax.set_ylabel("$\\ln(T_M/T_0)$")
+    ax.legend(fontsize=6)
+    return ax
+
+
+def plot_collapse(table, fit=None, ax=None):
+    """ln(T_M/T_0) against H with eq. 2 (dashed) and eq. 6b (plain), by mu_m and N (fig. 2c)."""
+    ax = _axes(ax)
+    for label, rows, m in _groups(table):
+        ax.plot(rows["H"], rows["ln_T_M_over_T0"], m, label=label)
+    h = np.linspace(0, max(1.0, float(table["H"].max()) * 1.1), 200)
+    ax.plot(h, np.log(model.amplification_eq2(h)), "k--", lw=1, label="eq. 2: 0.75 $\\mathcal{H}$")
+    ax.plot(h, np.log(model.amplification_continuous(h)), "k-", lw=1, label="eq. 6b")
+    if fit is not None and np.isfinite(fit.alpha):
+        ax.plot(h, fit.alpha / model.MU_OVER_MU_M_SIMULATION * h, color="tab:red", lw=1,
+                label=f"fit: $\\alpha$ = {fit.alpha:.2f}")
+    ax.set_xlabel("$\\mathcal{H} = \\mu\\theta^2 R/L$, $\\mu = 1.13\\,\\mu_m$")
+    ax.set_ylabel("$\\ln(T_M/T_0)$")
+    ax.legend(fontsize=6)
+    return ax
+
+
+def plot_yarn(positions, brush, ax=None):
+    """Side view of a twisted yarn, beads coloured by brush (fig. 2g; note the scales)."""
+    ax = _axes(ax, size=(3.4, 1.4))
+    x = positions[:, 0] - positions[:, 0].mean()
+    z = positions[:, 2] - positions[:, 2].min()
+    for k, colour in ((0, "tab:blue"), (1, "tab:orange")):
+        sel = brush == k
+        ax.scatter(z[sel] * 1e3, x[sel] * 1e3, s=0.5, color=colour, label=f"brush {'AB'[k]}", linewidths=0)
+    ax.set_xlabel("$z$ (mm)")
+    ax.set_ylabel("$x$ (mm)")
+    ax.legend(fontsize=6, markerscale=8, loc="upper right")
+    return ax
+
+
+def plot_tension_exponents(exponents, ax=None):
+    """|d ln t/dz| against r/p^2 per fibre, with eq. 5's lines for mu = mu_m and 1.13 mu_m."""
+    ax = _axes(ax)
+    for (mu, run), e in exponents.groupby(["mu_m", "run"]):
+        ax.plot(e["r_over_p2"], e["dlnt_dz"].abs(), "o", ms=3, label=f"{Path(run).name}")
+    xmax = float(np.nanmax(exponents["r_over_p2"])) if len(exponents) else 1.0
+    x = np.linspace(0, xmax * 1.05, 50)
+    for mu in sorted(set(exponents["mu_m"])):
+        ax.plot(x, mu * x, "k:", lw=1)
+        ax.plot(x, model.MU_OVER_MU_M_SIMULATION * mu * x, "k--", lw=1)
+    ax.set_xlabel("$r/p^2$ (1/m)")
+    ax.set_ylabel("$|d\\ln t/dz|$ (1/m)")
+    ax.set_title("eq. 5: dotted $\\mu_m$, dashed $1.13\\,\\mu_m$", fontsize=7)
+    ax.legend(fontsize=5)
+    return ax
+
+
+def save(ax, path: Path) -> list[Path]:
+    """Save the figure of ``ax`` as PNG (300 dpi) and PDF; returns the paths."""
+    fig = ax.figure
+    paths = [path.with_suffix(".png"), path.with_suffix(".pdf")]
+    fig.savefig(paths[0], dpi=300)
+    fig.savefig(paths[1])
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return paths
+
+
+def analysis_figures(analysis, out: Path) -> list[Path]:
+    """Every figure of an analysis into ``out``; returns the PNG paths."""
+    import pandas as pd
+
+    table = analysis.table
+    made = []
+    made += save(plot_histories(analysis.rows), out / "fig1d_histories")[:1]
+    made += save(plot_peak_against_twist(table), out / "fig1e_peak_vs_twist")[:1]
+    made += save(plot_against_gamma_squared(table), out / "fig2a_ln_vs_gamma2")[:1]
+    if table["L_over_R"].round(1).nunique() > 1:
+        made += save(plot_against_length(table), out / "fig2b_ln_vs_L_over_R")[:1]
+    made += save(plot_collapse(table, analysis.fit), out / "fig2c_collapse")[:1]
+    most = max(analysis.rows, key=lambda r: abs(r["theta"]))
+    made += save(plot_yarn(*most["_positions"]), out / "fig2g_yarn")[:1]
+    exps = [r["_exponents"].assign(run=r["run"], mu_m=r["mu_m"]) for r in analysis.rows
+            if "_exponents" in r and r["theta"] > 0]
+    if exps:
+        made += save(plot_tension_exponents(pd.concat(exps, ignore_index=True)), out / "eq5_tension_exponents")[:1]
+    return made

@@ -1,0 +1,61 @@
+"""A one-page Markdown report of an analysis: the table, the fit, the verdict, the figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .files import atomic_write_text
+
+COLUMNS = [("run", "run", "{}"), ("N", "N", "{}"), ("mu_m", "mu_m", "{:g}"), ("L_over_R", "L/R", "{:.3g}"),
+           ("theta_turns", "theta (turns)", "{:.3g}"), ("theta_spread", "spread (rad)", "{:.2g}"),
+           ("gamma", "gamma", "{:.3g}"), ("H", "H", "{:.3g}"), ("T_M_over_T0", "T_M/T_0", "{:.4g}"),
+           ("ln_T_M_over_T0", "ln", "{:.3f}"), ("eq2_ln", "eq. 2 ln", "{:.3f}"), ("eq6b_ln", "eq. 6b ln", "{:.3f}"),
+           ("mu_eq5", "mu (eq. 5)", "{:.3g}")]
+
+
+def markdown_table(table) -> str:
+    cols = [c for c in COLUMNS if c[0] in table.columns]
+    lines = ["| " + " | ".join(c[1] for c in cols) + " |", "|" + "---|" * len(cols)]
+    for _, row in table.iterrows():
+        cells = []
+        for key, _, fmt in cols:
+            value = row[key]
+            cells.append(Path(value).name if key == "run" else fmt.format(value))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def summary_lines(analysis) -> list[str]:
+    """The lines the CLI prints and the report opens with."""
+    fit = analysis.fit
+    lines = []
+    if fit is not None:
+        lines.append(f"verdict: {fit.verdict}")
+        lines.append(f"residuals of ln(T_M/T_0): rms {fit.rms_eq2:.3f} against eq. 2, "
+                     f"{fit.rms_eq6b:.3f} against eq. 6b")
+    for run, why in analysis.skipped:
+        lines.append(f"skipped {run}: {why}")
+    return lines
+
+
+def write_report(analysis, out: Path, figures: list[Path]) -> Path:
+    parts = ["# yarnmd analysis", ""]
+    parts += [f"- {line}" for line in summary_lines(analysis)] + [""]
+    if analysis.rows:
+        parts += ["## Runs", "", markdown_table(analysis.table), "",
+                  "theta is measured from the bead positions after the twist (median over fibres; spread: half "
+                  "the interquartile range); H = mu theta^2 R / L with mu = 1.13 mu_m; mu (eq. 5) is the median "
+                  "over fibres of |d ln t / dz| / (r / p^2) from the bond tensions at t_M.", ""]
+        fit = analysis.fit
+        parts += ["## Fit", "",
+                  f"ln(T_M/T_0) = alpha mu_m theta^2 R / L through the origin over {fit.n_runs} runs "
+                  f"({fit.n_twisted} twisted): alpha = {fit.alpha:.4f} +- {fit.stderr:.4f} (standard error), "
+                  f"{fit.ratio_to_paper:.1%} of the paper's 0.75 x 1.13 = 0.8475. It agrees only when 0.8475 lies "
+                  "within two standard errors and alpha within 15 % of it.", ""]
+    if figures:
+        parts += ["## Figures", ""]
+        parts += [f"![{p.stem}]({p.name})" for p in figures] + [""]
+        parts += ["Each figure is also saved as PDF beside its PNG.", ""]
+    path = out / "report.md"
+    atomic_write_text(path, "\n".join(parts))
+    return path
