@@ -30,5 +30,14 @@ from .errors import ConfigError, YarnmdError  # noqa: E402
 from .geometry import YarnGeometry, build_geometry  # noqa: E402
 from .simulation import run  # noqa: E402
 
-__all__ = ["Build", "Config", "ConfigError", "YarnGeometry", "YarnmdError", "build", "build_geometry",
+__all__ = ["Analysis", "Build", "Config", "ConfigError", "YarnGeometry", "YarnmdError", "build", "build_geometry",
            "load_config", "run", "__version__"]
+
+
+def __getattr__(name):
+    # yarnmd.Analysis is imported on first use: it pulls in pandas and MDAnalysis
+    if name == "Analysis":
+        from .analysis import Analysis
+
+        return Analysis
+    raise AttributeError(f"module 'yarnmd' has no attribute {name!r}")
