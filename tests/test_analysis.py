@@ -120,7 +120,7 @@ def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipp
     for r in records:
         assert set(JSON_KEYS) <= set(r)
     assert "skipped" in proc.stderr
-    for name, why in (("failed", "failed in stage stretch"), ("unfinished", "not finished"),
+    for name, why in (("failed", "failed: stage stretch: "), ("unfinished", "not finished"),
                       ("lost", "twist_end.lammpstrj is missing")):
         assert f"{name}: {why}" in proc.stderr
     table = pd.read_csv(out / "results.csv")

@@ -95,8 +95,7 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     except json.JSONDecodeError as exc:
         raise SkipRun(f"result.json is not valid JSON ({exc})") from None
     if result.get("status") != "done":
-        raise SkipRun(f"{result.get('status', 'unknown status')} in stage {result.get('failed_stage', '?')}: "
-                      f"{result.get('error', '')}".rstrip(": "))
+        raise SkipRun(f"{result.get('status', 'unknown status')}: {result.get('error', 'no reason recorded')}")
     for name in ("twist_end.lammpstrj", "separate_end.lammpstrj", "history_separate.csv"):
         if not (folder / name).exists():
             raise SkipRun(f"{name} is missing")
@@ -123,6 +122,7 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     cal = (result.get("friction_calibration") or {}).get("mu_m") or {}
     row = {
         "run": str(folder), "separation": cfg.protocol.separation, "N": n, "L": L, "R": R, "L_over_R": L / R,
+        "L_over_R_nominal": cfg.yarn.yarn_length / cfg.yarn.radius,
         "mu_m": mu_m, "mu_eff_chain": cal.get("effective", float("nan")),
         "theta": theta, "theta_spread": twist.twist_spread, "theta_turns": theta / (2 * math.pi),
         "theta_nominal": 2 * math.pi * cfg.protocol.twist_turns, "theta_at_t_M": at_peak.twist_angle,

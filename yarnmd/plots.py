@@ -157,7 +157,7 @@ def analysis_figures(analysis, out: Path) -> list[Path]:
     made += save(plot_histories(analysis.rows), out / "fig1d_histories")[:1]
     made += save(plot_peak_against_twist(table), out / "fig1e_peak_vs_twist")[:1]
     made += save(plot_against_gamma_squared(table), out / "fig2a_ln_vs_gamma2")[:1]
-    if table["L_over_R"].round(1).nunique() > 1:
+    if table["L_over_R_nominal"].round(6).nunique() > 1:  # runs built at different L/R
         made += save(plot_against_length(table), out / "fig2b_ln_vs_L_over_R")[:1]
     made += save(plot_collapse(table, analysis.fit), out / "fig2c_collapse")[:1]
     most = max(analysis.rows, key=lambda r: abs(r["theta"]))

@@ -1,0 +1,160 @@
+"""Parameter sweeps: a sweep file names config values, each combination is one run folder.
+
+A sweep file is TOML::
+
+    [sweep]
+    root = "sweep-runs"              # folders go under <root>/points/, relative to the file
+    base = "base.toml"               # optional config file the points start from
+    set = ["numerics.dump_interval=0"]   # fixed overrides, as yarnmd --set
+
+    [vary]                           # every combination of these values is a point
+    "material.friction" = [0.2, 0.5, 1.0]
+    "protocol.twist_turns" = [0, 1, 2]
+
+Every point's config is validated when the sweep is read, so a bad value stops the sweep
+before anything runs. A point's folder is named from its varied values and the hash of
+its complete, normalised config (``friction=0.5_twist_turns=2_<hash>``): the same point
+always lands in the same folder, and a changed base config makes new folders rather
+than silently reusing old ones.
+
+``workflows/Snakefile`` drives the points with Snakemake; this module is what it calls:
+``python -m yarnmd.sweep run-point SWEEP POINT`` builds the point's folder if needed and
+runs (or resumes) it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .build import build, config_hash
+from .config import Config, load_config, parse_override
+from .errors import ConfigError, YarnmdError
+
+
+@dataclass(frozen=True)
+class Point:
+    """One combination of the varied values."""
+
+    name: str
+    overrides: tuple[str, ...]
+    config: Config
+
+
+@dataclass(frozen=True)
+class Sweep:
+    path: Path
+    root: Path
+    base: Path | None
+    fixed: tuple[str, ...]
+    vary: dict
+
+    @property
+    def points_dir(self) -> Path:
+        return self.root / "points"
+
+    def points(self) -> list[Point]:
+        keys = list(self.vary)
+        out = []
+        for values in itertools.product(*(self.vary[k] for k in keys)):
+            varied = tuple(f"{k}={_toml(v)}" for k, v in zip(keys, values))
+            cfg = load_config(self.base, self.fixed + varied)
+            label = "_".join(f"{k.split('.')[-1]}={_label(v)}" for k, v in zip(keys, values))
+            out.append(Point(name=f"{label}_{config_hash(cfg)[:8]}" if label else config_hash(cfg)[:8],
+                             overrides=self.fixed + varied, config=cfg))
+        names = [p.name for p in out]
+        if len(set(names)) != len(names):
+            raise ConfigError("vary", self.vary, "gives two points with the same config; remove repeated values")
+        return out
+
+    def point(self, name: str) -> Point:
+        for p in self.points():
+            if p.name == name:
+                return p
+        raise YarnmdError(f"sweep: no point {name!r} in {self.path}")
+
+
+def _toml(value) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace('"', '\\"') + '"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
+
+
+def _label(value) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file (every point's config is validated too)."""
+    path = Path(path).absolute()
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise YarnmdError(f"sweep file {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise YarnmdError(f"sweep file {str(path)!r} is not valid TOML: {exc}") from None
+    for key in data:
+        if key not in ("sweep", "vary"):
+            raise ConfigError(key, data[key], "unknown section of a sweep file; allowed: sweep, vary")
+    head = data.get("sweep", {})
+    for key in head:
+        if key not in ("root", "base", "set"):
+            raise ConfigError(f"sweep.{key}", head[key], "unknown key; allowed keys: base, root, set")
+    vary = data.get("vary", {})
+    for key, values in vary.items():
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"vary.{key}", values, "must be a non-empty list of values")
+        parse_override(f"{key}=0")  # the key must look like section.key
+    fixed = head.get("set", [])
+    if not isinstance(fixed, list) or not all(isinstance(s, str) for s in fixed):
+        raise ConfigError("sweep.set", fixed, "must be a list of 'section.key=value' strings")
+    base = (path.parent / head["base"]) if "base" in head else None
+    sweep = Sweep(path=path, root=path.parent / head.get("root", "sweep-runs"), base=base,
+                  fixed=tuple(fixed), vary=vary)
+    sweep.points()  # validate every point now
+    return sweep
+
+
+def run_point(sweep: Sweep, name: str, ranks: int | None = None, quiet: bool = True) -> dict:
+    """Build the point's folder if it is not there yet, then run or resume it."""
+    from .simulation import run
+
+    point = sweep.point(name)
+    folder = sweep.points_dir / name
+    if not (folder / "config.toml").exists():
+        build(point.config, folder, force=folder.exists())
+    return run(folder, quiet=quiet, ranks=ranks or point.config.numerics.mpi_ranks)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m yarnmd.sweep")
+    sub = parser.add_subparsers(dest="verb", required=True)
+    p = sub.add_parser("points", help="list the points of a sweep")
+    p.add_argument("sweep")
+    p = sub.add_parser("run-point", help="build (if needed) and run one point")
+    p.add_argument("sweep")
+    p.add_argument("point")
+    p.add_argument("--np", type=int, default=None)
+    args = parser.parse_args(argv)
+    try:
+        sweep = load_sweep(args.sweep)
+        if args.verb == "points":
+            for point in sweep.points():
+                print(point.name)
+            return 0
+        r = run_point(sweep, args.point, ranks=args.np)
+        print(f"{args.point}: T_M/T_0 = {r['T_M_over_T0']:.4g}, H = {r['H']:.3g}")
+        return 0
+    except YarnmdError as exc:
+        print(f"yarnmd: {exc}", file=sys.stderr)
+        return exc.exit_status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
