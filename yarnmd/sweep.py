@@ -11,6 +11,14 @@ A sweep file is TOML::
     "material.friction" = [0.2, 0.5, 1.0]
     "protocol.twist_turns" = [0, 1, 2]
 
+Instead of one ``[vary]`` table a file may hold several ``[[series]]``, each with its own
+``vary`` table (and optional ``set`` list added to the sweep's): the points are the union
+of the series' combinations, so each friction can have its own twists::
+
+    [[series]]
+    set = ["material.friction=1.0"]
+    vary = {"protocol.twist_turns" = [0, 1.5, 3]}
+
 Every point's config is validated when the sweep is read, so a bad value stops the sweep
 before anything runs. A point's folder is named from its varied values and the hash of
 its complete, normalised config (``friction=0.5_twist_turns=2_<hash>``): the same point
@@ -51,25 +59,24 @@ class Sweep:
     root: Path
     base: Path | None
     fixed: tuple[str, ...]
-    vary: dict
+    series: tuple  # ((extra fixed overrides, vary table), ...)
 
     @property
     def points_dir(self) -> Path:
         return self.root / "points"
 
     def points(self) -> list[Point]:
-        keys = list(self.vary)
-        out = []
-        for values in itertools.product(*(self.vary[k] for k in keys)):
-            varied = tuple(f"{k}={_toml(v)}" for k, v in zip(keys, values))
-            cfg = load_config(self.base, self.fixed + varied)
-            label = "_".join(f"{k.split('.')[-1]}={_label(v)}" for k, v in zip(keys, values))
-            out.append(Point(name=f"{label}_{config_hash(cfg)[:8]}" if label else config_hash(cfg)[:8],
-                             overrides=self.fixed + varied, config=cfg))
-        names = [p.name for p in out]
-        if len(set(names)) != len(names):
-            raise ConfigError("vary", self.vary, "gives two points with the same config; remove repeated values")
-        return out
+        out = {}
+        for extra, vary in self.series:
+            keys = list(vary)
+            for values in itertools.product(*(vary[k] for k in keys)):
+                varied = tuple(extra) + tuple(f"{k}={_toml(v)}" for k, v in zip(keys, values))
+                cfg = load_config(self.base, self.fixed + varied)
+                label = "_".join(f"{o.split('=')[0].split('.')[-1]}={_label(o.split('=', 1)[1])}" for o in varied)
+                name = f"{label}_{config_hash(cfg)[:8]}" if label else config_hash(cfg)[:8]
+                # a point named in two series is one point (same config, same folder)
+                out.setdefault(config_hash(cfg), Point(name=name, overrides=self.fixed + varied, config=cfg))
+        return list(out.values())
 
     def point(self, name: str) -> Point:
         for p in self.points():
@@ -86,8 +93,12 @@ def _toml(value) -> str:
     return repr(value)
 
 
-def _label(value) -> str:
-    return f"{value:g}" if isinstance(value, float) else str(value)
+def _label(text: str) -> str:
+    """A value as it goes into a folder name: numbers in %g, strings without quotes."""
+    try:
+        return f"{float(text):g}"
+    except ValueError:
+        return text.strip('"')
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -100,25 +111,37 @@ def load_sweep(path: str | Path) -> Sweep:
     except tomllib.TOMLDecodeError as exc:
         raise YarnmdError(f"sweep file {str(path)!r} is not valid TOML: {exc}") from None
     for key in data:
-        if key not in ("sweep", "vary"):
-            raise ConfigError(key, data[key], "unknown section of a sweep file; allowed: sweep, vary")
+        if key not in ("sweep", "vary", "series"):
+            raise ConfigError(key, data[key], "unknown section of a sweep file; allowed: sweep, vary, series")
     head = data.get("sweep", {})
     for key in head:
         if key not in ("root", "base", "set"):
             raise ConfigError(f"sweep.{key}", head[key], "unknown key; allowed keys: base, root, set")
-    vary = data.get("vary", {})
-    for key, values in vary.items():
-        if not isinstance(values, list) or not values:
-            raise ConfigError(f"vary.{key}", values, "must be a non-empty list of values")
-        parse_override(f"{key}=0")  # the key must look like section.key
-    fixed = head.get("set", [])
-    if not isinstance(fixed, list) or not all(isinstance(s, str) for s in fixed):
-        raise ConfigError("sweep.set", fixed, "must be a list of 'section.key=value' strings")
+    if "series" in data and "vary" in data:
+        raise ConfigError("vary", data["vary"], "cannot stand beside [[series]]; put it in a series")
+    series = []
+    for i, entry in enumerate(data.get("series", [{"vary": data.get("vary", {})}])):
+        where = f"series[{i}]" if "series" in data else "vary"
+        for key in entry:
+            if key not in ("set", "vary"):
+                raise ConfigError(f"{where}.{key}", entry[key], "unknown key; allowed keys: set, vary")
+        vary = entry.get("vary", {})
+        for key, values in vary.items():
+            if not isinstance(values, list) or not values:
+                raise ConfigError(f"{where}.{key}", values, "must be a non-empty list of values")
+            parse_override(f"{key}=0")  # the key must look like section.key
+        series.append((tuple(_string_list(entry.get("set", []), f"{where}.set")), vary))
     base = (path.parent / head["base"]) if "base" in head else None
     sweep = Sweep(path=path, root=path.parent / head.get("root", "sweep-runs"), base=base,
-                  fixed=tuple(fixed), vary=vary)
+                  fixed=tuple(_string_list(head.get("set", []), "sweep.set")), series=tuple(series))
     sweep.points()  # validate every point now
     return sweep
+
+
+def _string_list(value, field: str) -> list[str]:
+    if not isinstance(value, list) or not all(isinstance(s, str) for s in value):
+        raise ConfigError(field, value, "must be a list of 'section.key=value' strings")
+    return value
 
 
 def run_point(sweep: Sweep, name: str, ranks: int | None = None, quiet: bool = True) -> dict:
