@@ -202,8 +202,8 @@ class Protocol(_Section):
     preparation_damping: float = _param(0.5, "viscous drag during stretch and twist (none during separation): "
                                         "damping ratio of the slowest transverse mode of a fibre under t_0", "",
                                         _positive)
-    separation_slip: float = _param(0.05, "a fibre has slipped out when it moved this fraction of L relative to "
-                                    "the other brush; separation = half the fibres slipped out", "",
+    separation_slip: float = _param(0.05, "displacement mode: a fibre has slipped out when it moved this fraction of "
+                                    "L relative to the other brush; the run ends when half the fibres have", "",
                                     _between(0.0, 1.0))
     max_tension_ratio: float = _param(1000.0, "force mode: give up when t / t_0 exceeds this", "", _positive)
 

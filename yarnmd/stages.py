@@ -10,18 +10,19 @@
    settled. Then friction is raised to mu_m, the damping removed, and the yarn settles.
 3. Separation, either
    - :class:`ForceSeparation` (the paper's simulations): keeping t_0 and s, the tension on
-     the bottom ends of brush A and the top ends of brush B rises linearly,
-     t = t_0 (1 + rate * time / (L/c)), until the brushes separate; or
+     the bottom ends of brush A and the top ends of brush B grows exponentially,
+     t = t_0 exp(rate * time / (L/c)), until the brushes separate; or
    - :class:`DisplacementSeparation` (the paper's experiments): those ends become grips
      moving apart at constant speed; the grip force is recorded and T_M is its peak.
 
 **Separation, defined on the fibres.** The slip of a fibre is the displacement of its
 centre of mass along its pulling direction, relative to the centre of mass of the other
-brush, since the separation started. A fibre has slipped out when its slip exceeds
-``protocol.separation_slip`` * L (5 % of L by default, well beyond the elastic stretch of
-the fibres). The brushes have separated when half of all fibres have slipped out; t_M is
-the tension t at that moment. Waiting for every fibre could wait forever (a few caught
-fibres); the run stops at separation, before slipped fibres run away.
+brush, since the separation started. In force mode a fibre *slides* when its slip speed
+exceeds ``sliding_factor`` times the elastic creep speed, and the brushes have separated
+when half of all fibres slide; t_M is the tension then (see :class:`ForceSeparation`).
+In displacement mode the run ends when half of all fibres have slipped out by more than
+``separation_slip`` * L (5 % of L), long after the force peak. Waiting for every fibre
+could wait forever (a few caught fibres); the runs stop before slipped fibres run away.
 
 Each stage exposes ``setup(sim)`` (issue fixes), ``advance(sim)`` (one chunk, one
 history row, returns True when finished) and ``teardown(sim)`` (remove its fixes,

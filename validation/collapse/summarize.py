@@ -1,0 +1,54 @@
+"""Per-series numbers for the collapse campaign: run after the sweep (or on its partial results).
+
+    python validation/collapse/summarize.py
+
+Analyses every finished point under runs/points/ (yarnmd analyze into runs/analysis/ and
+the figures here), then prints and writes summary.json: alpha per (N, mu_m) series and
+overall against the paper's 0.85, the spread between N values, and the L/R slope.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from yarnmd.analysis import PAPER_ALPHA, Analysis, fit_twist_law
+
+HERE = Path(__file__).resolve().parent
+
+
+def main():
+    a = Analysis([HERE / "runs" / "points" / "*"]).compute()
+    a.write(HERE / "analysis")
+    table = a.table
+    twist_series = table[np.isclose(table["L_over_R_nominal"], 60)]
+    series = {}
+    for (n, mu), rows in twist_series.groupby(["N", "mu_m"]):
+        fit = fit_twist_law(rows)
+        series[f"N={n}, mu_m={mu:g}"] = {**fit.as_dict(), "points": len(rows),
+                                          "ln_max": float(rows["ln_T_M_over_T0"].max())}
+    overall = fit_twist_law(twist_series).as_dict() if len(twist_series) else None
+    by_n = {f"N={n}": fit_twist_law(rows).alpha for n, rows in twist_series.groupby("N")}
+    lengths = table[(table["N"] == 20) & np.isclose(table["mu_m"], 0.5) & np.isclose(table["theta_nominal"],
+                                                                                       2 * np.pi * 3.02)]
+    slope = None
+    if lengths["L_over_R_nominal"].nunique() >= 2:
+        # the paper: ln(T_M/T_0) = gamma^2 g(L/R) with g ~ L/R, i.e. ln ~ theta^2 R / L at fixed theta
+        x = 1.0 / lengths["L_over_R"].to_numpy()
+        y = lengths["ln_T_M_over_T0"].to_numpy()
+        slope = {"ln_vs_R_over_L_slope": float(np.polyfit(x, y, 1)[0]),
+                 "intercept": float(np.polyfit(x, y, 1)[1]),
+                 "points": lengths[["L_over_R", "theta", "ln_T_M_over_T0"]].to_dict("records")}
+    summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "alpha_by_N": by_n,
+               "N_spread": (max(by_n.values()) - min(by_n.values())) / np.mean(list(by_n.values()))
+               if len(by_n) >= 2 else None,
+               "length_scaling": slope, "skipped": [{"run": r, "reason": w} for r, w in a.skipped],
+               "points_done": len(table)}
+    (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    print(json.dumps(summary, indent=2, default=float))
+
+
+if __name__ == "__main__":
+    main()
