@@ -166,7 +166,6 @@ class Simulation:
                                         / self.beads.timestep))
         self.quiet = quiet
         self.engine: Engine | None = None
-        self.current: Stage | None = None
         self.current_friction = self.config.material.friction
         self._positions_step = None
 
@@ -188,7 +187,7 @@ class Simulation:
         """Run every stage not yet done, then write and return result.json's content."""
         self.state = RunState(self.directory, write=is_root())
         if self.config.numerics.calibrate_friction and "calibration" not in self.state.data:
-            if is_root() and not self.quiet and (sys.stderr.isatty() or os.environ.get(PROGRESS) == "1"):
+            if self._show_progress():
                 print("calibrating the bead-chain friction ...", file=sys.stderr)
             self.state.data["calibration"] = self.calibrate()
             self.state.save()
@@ -196,6 +195,10 @@ class Simulation:
             if not self.state.done(stage.name):
                 self._run_stage(stage, self.state)
         return self.finish(self.state)
+
+    def _show_progress(self) -> bool:
+        """Progress on rank 0, on a terminal (or the terminal of an MPI launch), unless quiet."""
+        return is_root() and not self.quiet and (sys.stderr.isatty() or os.environ.get(PROGRESS) == "1")
 
     def calibrate(self) -> dict:
         """The bead-chain friction at mu_m and at the twisting friction (see yarnmd.calibration)."""
@@ -222,9 +225,7 @@ class Simulation:
         return engine
 
     def _run_stage(self, stage: Stage, state: RunState) -> None:
-        self.current = stage
-        progress = Progress(enabled=is_root() and not self.quiet
-                            and (sys.stderr.isatty() or os.environ.get(PROGRESS) == "1"))
+        progress = Progress(enabled=self._show_progress())
         wall = time.perf_counter()
         engine = None
         try:
