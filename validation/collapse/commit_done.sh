@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 for point in runs/points/*/; do
   [ -f "$point/run.done" ] || continue
-  git add -- "$point"{run.done,result.json,state.json,config.toml,build.json,in.yarn,settings.lmp} \
+  git add -f -- "$point"{run.done,result.json,state.json,config.toml,build.json,in.yarn,settings.lmp} \
              "$point"history_*.csv "$point"{twist_end.lammpstrj,separate_end.lammpstrj,separate_end_bonds.dump} \
              "$point"log.lammps "runs/logs/$(basename "$point").log"
 done
