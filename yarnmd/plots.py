@@ -53,39 +53,41 @@ def plot_histories(rows, ax=None):
     return ax
 
 
-def plot_peak_against_twist(table, ax=None):
-    """T_M/T_0 against the measured twist in turns (the paper's fig. 1e)."""
+def _grouped(table, x, y, xlabel, ylabel, ax=None, line="", sort=False):
+    """y against x, one marker per (mu_m, N) group."""
     ax = _axes(ax)
     for label, rows, m in _groups(table):
-        rows = rows.sort_values("theta_turns")
-        ax.plot(rows["theta_turns"], rows["T_M_over_T0"], m + ":", label=label)
-    ax.set_xlabel("twist $\\theta/2\\pi$ (turns, measured)")
-    ax.set_ylabel("$T_M/T_0$")
-    ax.set_yscale("log")
+        rows = rows.sort_values(x) if sort else rows
+        values = rows[x] if isinstance(x, str) else x(rows)
+        ax.plot(values, rows[y], m + line, label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.legend(fontsize=6)
+    return ax
+
+
+def plot_peak_against_twist(table, ax=None):
+    """T_M/T_0 against the measured twist in turns (the paper's fig. 1e)."""
+    ax = _grouped(table, "theta_turns", "T_M_over_T0", "twist $\\theta/2\\pi$ (turns, measured)", "$T_M/T_0$",
+                  ax, line=":", sort=True)
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
+    ax.set_yscale("log")
+    ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(ScalarFormatter())
+    ax.yaxis.set_minor_formatter(NullFormatter())
     return ax
 
 
 def plot_against_gamma_squared(table, ax=None):
     """ln(T_M/T_0) against gamma^2 (the paper's fig. 2a)."""
-    ax = _axes(ax)
-    for label, rows, m in _groups(table):
-        ax.plot(rows["gamma"] ** 2, rows["ln_T_M_over_T0"], m, label=label)
-    ax.set_xlabel("$\\gamma^2 = (R\\theta/L)^2$")
-    ax.set_ylabel("$\\ln(T_M/T_0)$")
-    ax.legend(fontsize=6)
-    return ax
+    return _grouped(table, lambda rows: rows["gamma"] ** 2, "ln_T_M_over_T0", "$\\gamma^2 = (R\\theta/L)^2$",
+                    "$\\ln(T_M/T_0)$", ax)
 
 
 def plot_against_length(table, ax=None):
     """ln(T_M/T_0) against L/R (the paper's fig. 2b)."""
-    ax = _axes(ax)
-    for label, rows, m in _groups(table):
-        ax.plot(rows["L_over_R"], rows["ln_T_M_over_T0"], m, label=label)
-    ax.set_xlabel("$L/R$")
-    ax.set_ylabel("$\\ln(T_M/T_0)$")
-    ax.legend(fontsize=6)
-    return ax
+    return _grouped(table, "L_over_R", "ln_T_M_over_T0", "$L/R$", "$\\ln(T_M/T_0)$", ax)
 
 
 def plot_collapse(table, fit=None, ax=None):
