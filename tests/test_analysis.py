@@ -49,6 +49,8 @@ def test_verdict_agrees_only_when_the_numbers_do():
     assert not noisy.agrees  # 30 % off: never "agrees", however wide the error bar
     one = fit_twist_law(synthetic_table(PAPER_ALPHA, n=2))
     assert one.n_twisted == 1 and one.verdict.startswith("cannot tell")
+    untwisted = fit_twist_law(synthetic_table(PAPER_ALPHA, n=8).assign(theta=1e-9))
+    assert untwisted.n_twisted == 0 and math.isnan(untwisted.alpha) and not untwisted.agrees
 
 
 def test_eq5_exponent_of_synthetic_helices_gives_back_mu():

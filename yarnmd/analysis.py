@@ -191,13 +191,15 @@ def fit_twist_law(table: pd.DataFrame) -> TwistLawFit:
     y = table["ln_T_M_over_T0"].to_numpy(float)
     n = len(x)
     sxx = float(np.sum(x * x))
-    alpha = float(np.sum(x * y) / sxx) if sxx > 0 else float("nan")
-    if n >= 2 and sxx > 0:
+    twisted = int(np.sum(x > TWISTED))
+    # untwisted runs constrain nothing: without a twisted run there is no alpha
+    alpha = float(np.sum(x * y) / sxx) if twisted else float("nan")
+    if n >= 2 and twisted:
         stderr = math.sqrt(float(np.sum((y - alpha * x) ** 2)) / (n - 1) / sxx)
     else:
         stderr = float("nan")
     rms = lambda r: float(np.sqrt(np.mean(np.square(r)))) if n else float("nan")  # noqa: E731
-    return TwistLawFit(alpha=alpha, stderr=stderr, n_runs=n, n_twisted=int(np.sum(x > TWISTED)),
+    return TwistLawFit(alpha=alpha, stderr=stderr, n_runs=n, n_twisted=twisted,
                        rms_eq2=rms(y - table["eq2_ln"].to_numpy(float)),
                        rms_eq6b=rms(y - table["eq6b_ln"].to_numpy(float)))
 

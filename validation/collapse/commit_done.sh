@@ -11,5 +11,5 @@ for point in runs/points/*/; do
              "$point"log.lammps "runs/logs/$(basename "$point").log"
 done
 git add -- sweep.toml summarize.py commit_done.sh
-[ -f summary.json ] && git add -- summary.json RESULTS.md analysis 2>/dev/null || true
+for f in summary.json series_table.md RESULTS.md analysis; do [ -e "$f" ] && git add -- "$f"; done
 git commit -q -m "${1:-Collapse campaign: finished points}" && echo "committed $(ls runs/points/*/run.done | wc -l) finished points"

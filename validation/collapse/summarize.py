@@ -48,6 +48,15 @@ def main():
                "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     print(json.dumps(summary, indent=2, default=float))
+    lines = ["| series | points | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | rms vs eq. 6b |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, f in list(series.items()) + ([("all, L/R = 60", {**overall, "points": len(twist_series),
+                                                                "ln_max": float(twist_series["ln_T_M_over_T0"].max())})]
+                                           if overall else []):
+        lines.append(f"| {name} | {f['points']} | {f['ln_max']:.2f} | {f['alpha']:.3f} | {f['alpha_stderr']:.3f} | "
+                     f"{f['alpha_over_paper']:.0%} | {f['rms_residual_eq2']:.2f} | {f['rms_residual_eq6b']:.2f} |")
+    (HERE / "series_table.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
 
 
 if __name__ == "__main__":
