@@ -49,7 +49,8 @@ def plot_histories(rows, ax=None):
             ax.plot(h["displacement"] * 1e3, h["T_over_T0"], label=label)
             ax.set_xlabel("grip displacement (mm)")
             ax.set_ylabel("grip force $T/T_0$")
-    ax.legend(fontsize=6)
+    if len(rows) <= 8:  # beyond that a legend would cover the curves
+        ax.legend(fontsize=6)
     return ax
 
 

@@ -20,6 +20,10 @@ import numpy as np
 import pandas as pd
 
 
+#: A fibre twisted by less than this (rad) over the yarn counts as untwisted.
+UNTWISTED = 0.1
+
+
 def read_bond_dump(path: str | Path) -> pd.DataFrame:
     """A ``write_dump local`` file of ``index batom1 batom2 dist force`` as a DataFrame.
 
@@ -60,7 +64,8 @@ def local_exponents(profiles: pd.DataFrame, fibre_twist: np.ndarray, length: flo
         lo, hi = np.quantile(z, [(1 - inner) / 2, (1 + inner) / 2])
         sel = (z >= lo) & (z <= hi)
         theta = fibre_twist[k] if k < len(fibre_twist) else np.nan
-        p = length / abs(theta) if theta and np.isfinite(theta) else np.nan
+        # an untwisted fibre has no pitch, and eq. 5 says nothing about it
+        p = length / abs(theta) if np.isfinite(theta) and abs(theta) > UNTWISTED else np.nan
         slope = np.nan
         if sel.sum() >= 3 and np.all(t[sel] > 0):
             slope = np.polyfit(z[sel], np.log(t[sel]), 1)[0]
