@@ -65,10 +65,15 @@ def test_a_failing_point_does_not_stop_the_sweep_and_keeps_its_files(tmp_path):
     (failed,) = [p for p in (tmp_path / "runs" / "points").iterdir() if "2e-06" in p.name]
     for name in ("config.toml", "yarn.data", "log.lammps", "result.json"):
         assert (failed / name).exists(), name  # nothing of a failed point is deleted
-    report = (tmp_path / "runs" / "analysis" / "report.md").read_text()
+    report = (tmp_path / "runs" / "analysis-partial" / "report.md").read_text()
     assert f"skipped {failed}: failed: stage stretch: " in report
     # the good point is done and analysed
-    assert (tmp_path / "runs" / "analysis" / "results.csv").read_text().count("\n") == 2
+    assert (tmp_path / "runs" / "analysis-partial" / "results.csv").read_text().count("\n") == 2
+    # the partial analysis does not pass for the finished one: the next invocation
+    # tries the failed point again (and only that one)
+    assert not (tmp_path / "runs" / "analysis" / "report.md").exists()
+    again = snakemake(tmp_path, "--cores", "2", "--keep-going")
+    assert jobs_run(again) == 1 and "Nothing to be done" not in again.stdout + again.stderr
 
 
 def test_slurm_profile_builds_the_graph_in_a_dry_run(tmp_path):
@@ -97,3 +102,10 @@ def test_point_names_are_reproducible_and_name_the_varied_values(tmp_path):
     a = [p.name for p in load_sweep(write_sweep(tmp_path, "[0, 1.5]")).points()]
     b = [p.name for p in load_sweep(write_sweep(tmp_path, "[0, 1.5]")).points()]
     assert a == b and a[1].startswith("twist_turns=1.5_timestep=0_")
+
+
+def test_a_value_with_a_slash_does_not_make_a_subfolder(tmp_path):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[sweep]\nroot = "runs"\n[vary]\n"numerics.contact_model" = ["granular", "hertz/history"]\n')
+    names = [p.name for p in load_sweep(sweep).points()]
+    assert names[1].startswith("contact_model=hertz-history_") and all("/" not in n for n in names)

@@ -94,11 +94,12 @@ def _toml(value) -> str:
 
 
 def _label(text: str) -> str:
-    """A value as it goes into a folder name: numbers in %g, strings without quotes."""
+    """A value as it goes into a folder name: numbers in %g, strings without quotes, and
+    no path separators ('hertz/history' becomes 'hertz-history')."""
     try:
         return f"{float(text):g}"
     except ValueError:
-        return text.strip('"')
+        return text.strip('"').replace("/", "-").replace("\\", "-")
 
 
 def load_sweep(path: str | Path) -> Sweep:
