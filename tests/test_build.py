@@ -46,7 +46,7 @@ def test_build_without_output_names_the_folder_by_the_config_hash(in_tmp, capsys
 
 
 def test_packaged_template_is_found_and_a_user_template_wins(tmp_path):
-    assert "pair_style      granular" in read_template("in.yarn.lmp")
+    assert "@{contact_commands}" in read_template("in.yarn.lmp")
     (tmp_path / "in.yarn.lmp").write_text("# my lab's own\n")
     assert read_template("in.yarn.lmp", tmp_path) == "# my lab's own\n"
 

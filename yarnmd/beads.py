@@ -12,6 +12,10 @@ spacing l joined by axial springs. Everything here is SI and free of LAMMPS:
 - stretching tension t_0 = prestrain * E pi a^2;
 - sound speed c = sqrt(E / rho) and transit time L / c, the clock of the loading rates;
 - timestep: numerics.timestep, or timestep_fraction * sqrt(m / k) when that is 0;
+- contact damping gamma of gran/hertz/history (1 / (m s)): its dashpot m_eff gamma a,
+  a = sqrt(R_eff delta) the contact radius, equals Tsuji's alpha(e) sqrt(m_eff k_n a),
+  k_n = (4/3) E*, at the reference overlap delta = 1e-3 d (the median overlap in a
+  twisted yarn under t_0 is about that); so gamma = alpha(e) sqrt(k_n / (m_eff a_ref));
 - preparation drags b (fix viscous, kg/s), zeta = protocol.preparation_damping (0.5):
   the stretch drag b = 2 zeta m pi c / L damps the slowest axial mode of a fibre (angular
   frequency pi c / L) with ratio zeta; the twist drag damps the slowest transverse mode
@@ -45,6 +49,7 @@ class BeadModel:
     neighbor_skin: float      # m
     stretch_drag: float       # kg/s, fix viscous coefficient during the stretch
     twist_drag: float         # kg/s, fix viscous coefficient during the twist
+    contact_damping: float    # 1/(m s), gamma_n = gamma_t of gran/hertz/history
 
     @classmethod
     def from_config(cls, cfg: Config) -> "BeadModel":
@@ -64,7 +69,26 @@ class BeadModel:
                    neighbor_skin=0.1 * y.fibre_diameter,
                    stretch_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi * c / y.yarn_length,
                    twist_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi
-                   * math.sqrt(cfg.protocol.prestrain) * c / y.yarn_length)
+                   * math.sqrt(cfg.protocol.prestrain) * c / y.yarn_length,
+                   contact_damping=_contact_damping(m.contact_modulus, m.poisson_ratio, m.contact_restitution,
+                                                    mass, y.fibre_diameter))
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+#: Overlap (as a fraction of d) at which the gran/hertz/history damping matches Tsuji's.
+REFERENCE_OVERLAP = 1.0e-3
+
+
+def tsuji_alpha(restitution: float) -> float:
+    """Tsuji's damping factor alpha(e) (the polynomial LAMMPS's pair granular uses)."""
+    e = restitution
+    return (1.2728 - 4.2783 * e + 11.087 * e ** 2 - 22.348 * e ** 3 + 27.467 * e ** 4
+            - 18.022 * e ** 5 + 4.8218 * e ** 6)
+
+
+def _contact_damping(modulus, poisson, restitution, mass, diameter) -> float:
+    kn = 4.0 / 3.0 * modulus / (2.0 * (1.0 - poisson ** 2))
+    a_ref = math.sqrt(diameter / 4.0 * REFERENCE_OVERLAP * diameter)
+    return tsuji_alpha(restitution) * math.sqrt(kn / (mass / 2.0 * a_ref))

@@ -185,6 +185,10 @@ class Protocol(_Section):
                               _between(0.0, 0.1))
     twist_turns: float = _param(2.0, "nominal twist theta / 2 pi imposed by the orthoradial end forces", "turns",
                                 _non_negative)
+    twist_control: str = _param("force", "'force': orthoradial end forces s = t_0 r theta / L (the paper's "
+                                "simulations); 'grips': every fibre end is turned about the axis, top by +theta/2 "
+                                "and bottom by -theta/2, its x, y held from then on, z free under t_0 (clamps, "
+                                "as in the experiments)", "", _one_of("force", "grips"))
     twist_friction: float = _param(0.05, "friction coefficient while twisting (the paper: 0.05)", "",
                                    _non_negative)
     separation: str = _param("force", "'force': raise the tension on brush ends until they separate (the paper's "
@@ -206,6 +210,14 @@ class Protocol(_Section):
                                     "L relative to the other brush; the run ends when half the fibres have", "",
                                     _between(0.0, 1.0))
     max_tension_ratio: float = _param(1000.0, "force mode: give up when t / t_0 exceeds this", "", _positive)
+    loading_schedule: str = _param("probe", "force mode: 'constant': ln t grows at loading_rate from the start; "
+                                   "'probe': a fast probe at probe_loading_rate finds where the brushes separate, "
+                                   "then the run goes back probe_margin in ln t and loads at loading_rate from "
+                                   "there", "", _one_of("constant", "probe"))
+    probe_loading_rate: float = _param(0.2, "force mode, 'probe' schedule: loading rate of the probe",
+                                       "1 / (L/c)", _positive)
+    probe_margin: float = _param(0.6, "force mode, 'probe' schedule: how far below the probe's separation (in "
+                                 "ln t) the quasi-static loading starts", "", _positive)
 
 
 @dataclass(frozen=True)
@@ -223,6 +235,10 @@ class Numerics(_Section):
     calibrate_friction: bool = _param(True, "measure the bead-chain friction at mu_m and twist_friction before a "
                                       "run and report it in result.json", "", None)
     dump_interval: float = _param(10.0, "interval of the per-atom dumps; 0: no dumps", "L/c", _non_negative)
+    contact_model: str = _param("hertz/history", "'hertz/history': pair_style gran/hertz/history, Hertz normal and "
+                                "Mindlin tangential springs with viscoelastic damping (2x faster); 'granular': "
+                                "pair_style granular hertz/material, mindlin, tsuji damping (the reference)", "",
+                                _one_of("hertz/history", "granular"))
     bead_rotation: str = _param("frozen", "'frozen': beads do not rotate (fix nve), so they cannot roll past "
                                 "friction; 'free': beads rotate (fix nve/sphere)", "", _one_of("frozen", "free"))
 

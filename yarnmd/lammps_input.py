@@ -41,6 +41,40 @@ def read_template(name: str, template_dir: str | Path | None = None) -> str:
     return packaged.joinpath(name).read_text()
 
 
+def contact_commands(cfg: Config, beads: BeadModel, friction: float | None = None) -> str:
+    """``pair_style`` and ``pair_coeff`` of the contact law at Coulomb coefficient ``friction``.
+
+    Both models are Hertz in the normal direction, F_n = (4/3) E* sqrt(R_eff) delta^(3/2)
+    with E* = E / (2 (1 - nu^2)), and Mindlin in the tangential one, a spring
+    8 G* sqrt(R_eff delta) on the accumulated slip, G* = G / (2 (2 - nu)), capped at mu F_n.
+
+    - ``hertz/history``: ``pair_style gran/hertz/history``, with a normal and tangential
+      dashpot m_eff gamma sqrt(R_eff delta); gamma (``BeadModel.contact_damping``) gives the
+      Tsuji damping of the restitution coefficient at the reference overlap 1e-3 d.
+      About 2x faster than the general pair style. Its friction sits in ``pair_style``, so
+      changing mu issues ``pair_style`` again, which keeps the contact history.
+    - ``granular``: ``pair_style granular hertz/material ... mindlin ... damping tsuji``,
+      the reference.
+    """
+    m = cfg.material
+    mu = m.friction if friction is None else friction
+    if cfg.numerics.contact_model == "granular":
+        return ("pair_style granular\n"
+                f"pair_coeff * * hertz/material {m.contact_modulus:.10g} {m.contact_restitution:.10g} "
+                f"{m.poisson_ratio:.10g} tangential mindlin NULL 1.0 {mu:.10g} damping tsuji "
+                f"cutoff {cfg.yarn.fibre_diameter:.10g}")
+    kn, kt = hertz_mindlin_stiffness(m.contact_modulus, m.poisson_ratio)
+    g = beads.contact_damping
+    return f"pair_style gran/hertz/history {kn:.10g} {kt:.10g} {g:.10g} {g:.10g} {mu:.10g} 1\npair_coeff * *"
+
+
+def hertz_mindlin_stiffness(modulus: float, poisson: float) -> tuple[float, float]:
+    """(k_n, k_t) of gran/hertz/history for two beads of one material: (4/3) E*, 8 G*."""
+    e_star = modulus / (2.0 * (1.0 - poisson ** 2))
+    g_star = modulus / (2.0 * (1.0 + poisson)) / (2.0 * (2.0 - poisson))
+    return 4.0 / 3.0 * e_star, 8.0 * g_star
+
+
 def _id_list(indices) -> str:
     return " ".join(str(int(i) + 1) for i in indices)
 
@@ -53,11 +87,8 @@ def _values(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: st
         "yarnmd_version": __version__, "n_fibres": geometry.n_fibres, "n_beads": geometry.n_beads,
         "data_file": data_file, "settings_file": settings_file,
         "integrator": integrator, "bead_rotation_note": note,
-        "contact_modulus": f"{cfg.material.contact_modulus:.10g}",
-        "contact_restitution": f"{cfg.material.contact_restitution:.10g}",
-        "poisson_ratio": f"{cfg.material.poisson_ratio:.10g}",
-        "friction": f"{cfg.material.friction:.10g}",
-        "contact_cutoff": f"{cfg.yarn.fibre_diameter:.10g}",
+        "contact_model": cfg.numerics.contact_model,
+        "contact_commands": contact_commands(cfg, beads),
         "bond_stiffness": f"{beads.bond_stiffness:.10g}",
         "bond_damping": f"{beads.bond_damping:.10g}",
         "neighbor_skin": f"{beads.neighbor_skin:.10g}",

@@ -42,8 +42,14 @@ def plot_histories(rows, ax=None):
         label = f"{r['theta_turns']:.2g} turns, $\\mu_m$ = {r['mu_m']:g}"
         if r["separation"] == "force":
             time_ms = (h["time"] - h["time"].iloc[0]) * 1e3
-            ax.plot(time_ms, h["t_over_t0"], label=label)
-            ax.set_xlabel("time since separation began $\\tau$ (ms)")
+            if "phase" in h and (h["phase"] == "probe").any():
+                # the 'probe' schedule: the fast probe dashed, the quasi-static loading solid
+                probe = (h["phase"] == "probe").to_numpy()
+                line, = ax.plot(time_ms[~probe], h["t_over_t0"][~probe], label=label)
+                ax.plot(time_ms[probe], h["t_over_t0"][probe], "--", lw=0.8, color=line.get_color())
+            else:
+                ax.plot(time_ms, h["t_over_t0"], label=label)
+            ax.set_xlabel("time since separation began $\\tau$ (ms); dashed: fast probe")
             ax.set_ylabel("applied tension $t/t_0$")
         else:
             ax.plot(h["displacement"] * 1e3, h["T_over_T0"], label=label)

@@ -207,15 +207,16 @@ class Simulation:
         mus = {"mu_m": self.config.material.friction, "twist_friction": self.config.protocol.twist_friction}
         return {name: calibrate_friction(self.config, mu).as_dict() for name, mu in mus.items()}
 
-    def _start(self, previous: str | None, stage: str) -> Engine:
+    def _start(self, previous: str | None, stage: str, restart: Path | None = None) -> Engine:
+        """Start LAMMPS for ``stage``: from the data file, the previous stage's restart, or ``restart``."""
         engine = Engine(self.directory, log_append=(self.directory / "log.lammps").exists())
         self.engine = engine
         engine.stage = stage
-        if previous is None:
+        if previous is None and restart is None:
             engine.file(self.directory / INPUT_FILE)
         else:
             engine.command("processors 1 1 *")
-            engine.command(f"read_restart {self.directory / (previous + '.restart')}")
+            engine.command(f"read_restart {restart or self.directory / (previous + '.restart')}")
             engine.file(self.directory / SETTINGS_FILE)
         engine.command("thermo_style custom step time ke pe\nthermo_modify norm no lost error")
         # bond tensions for the stage-end bond dump; computed only when dumped
@@ -224,23 +225,30 @@ class Simulation:
         self._positions_step = None
         return engine
 
+    def restart_engine(self, restart: Path, stage: Stage) -> None:
+        """Replace the running LAMMPS by one read from ``restart``, a snapshot inside ``stage``
+        (the stage issues its fixes again); its trajectory dump starts over from there."""
+        self.engine.close()
+        self._start(None, stage.name, restart=restart)
+        self._dump(stage)
+
     def _run_stage(self, stage: Stage, state: RunState) -> None:
         progress = Progress(enabled=self._show_progress())
         wall = time.perf_counter()
-        engine = None
+        self.engine = None
         try:
-            engine = self._start(state.last_done(), stage.name)
+            self._start(state.last_done(), stage.name)
             self._dump(stage)
             stage.setup(self)
             progress.start(stage.name, self._expected_transits(stage))
-            last_wall, last_step = time.perf_counter(), engine.step
+            last_wall, last_step = time.perf_counter(), self.engine.step
             while True:
                 finished = stage.advance(self)
                 self._check_sane(stage)
                 now = time.perf_counter()
-                rate = (engine.step - last_step) / max(now - last_wall, 1e-9)
-                last_wall, last_step = now, engine.step
-                if engine.is_root:
+                rate = abs(self.engine.step - last_step) / max(now - last_wall, 1e-9)
+                last_wall, last_step = now, self.engine.step
+                if self.engine.is_root:
                     self._write_history(stage)
                 progress.update(stage.transits(self), rate, stage.progress(self))
                 if finished:
@@ -251,11 +259,12 @@ class Simulation:
             if is_root():
                 self._write_history(stage)
                 self._record_failure(stage.name, str(exc))
-            if engine is not None:
-                engine.close()
+            if self.engine is not None:
+                self.engine.close()
             raise
         progress.close()
         results["wall_time_s"] = time.perf_counter() - wall
+        engine = self.engine
         if self._dumping:
             engine.command(f"undump traj_{stage.name}")
         end_dump = self.directory / f"{stage.name}_end.lammpstrj"
@@ -294,7 +303,10 @@ class Simulation:
         h = model.hercules_number(model.MU_OVER_MU_M_SIMULATION * self.config.material.friction, theta,
                                   self.config.yarn.radius, self.config.yarn.yarn_length)
         if isinstance(stage, ForceSeparation):
-            return max(math.log(float(model.amplification_eq2(h))) / p.loading_rate, 1.0)
+            ln = math.log(float(model.amplification_eq2(h)))
+            if p.loading_schedule == "probe":
+                return max(ln / p.probe_loading_rate + min(ln, p.probe_margin) / p.loading_rate, 1.0)
+            return max(ln / p.loading_rate, 1.0)
         return max(p.separation_slip / p.grip_speed, 1.0)
 
     def _check_sane(self, stage: Stage) -> None:

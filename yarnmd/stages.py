@@ -8,6 +8,11 @@
    at radius r_i. In equilibrium each fibre is then a helix with tan(alpha) = s / t_0 =
    r theta / L, the same twist theta for every fibre. Runs until the measured twist has
    settled. Then friction is raised to mu_m, the damping removed, and the yarn settles.
+   With ``protocol.twist_control = 'grips'`` the ends are turned instead, like clamps:
+   +theta/2 at the top, -theta/2 at the bottom, then held in x, y through separation
+   (:func:`_grip_ends`). Forces set a torque and the twist follows; at low friction and
+   large twist nothing holds the ends radially, and their radius, and so the torque,
+   can run away. Grips set the angle and cannot.
 3. Separation, either
    - :class:`ForceSeparation` (the paper's simulations): keeping t_0 and s, the tension on
      the bottom ends of brush A and the top ends of brush B grows exponentially,
@@ -36,6 +41,7 @@ import math
 import numpy as np
 
 from .errors import YarnmdError
+from .lammps_input import contact_commands
 from .measure import measure_twist
 
 
@@ -75,10 +81,12 @@ class Stage:
 
 
 def _set_friction(sim, mu: float) -> None:
-    m = sim.config.material
-    sim.engine.command(f"pair_coeff * * hertz/material {m.contact_modulus:.10g} {m.contact_restitution:.10g} "
-                       f"{m.poisson_ratio:.10g} tangential mindlin NULL 1.0 {mu:.10g} damping tsuji "
-                       f"cutoff {sim.config.yarn.fibre_diameter:.10g}")
+    """The contact law at Coulomb coefficient mu (contact history is kept)."""
+    # the line of the contact law that carries mu: pair_coeff (granular) or pair_style
+    # (gran/hertz/history, where issuing the same style again only changes its settings)
+    style, coeff = contact_commands(sim.config, sim.beads, mu).splitlines()
+    sim.engine.command(coeff if sim.config.numerics.contact_model == "granular" else style)
+    sim.current_friction = mu
 
 
 def _tension_fixes(sim) -> None:
@@ -90,14 +98,24 @@ def _tension_fixes(sim) -> None:
     """)
 
 
+def _set_axis(sim) -> None:
+    """The yarn's axis (x, y of its centre of mass), for the twist forces; set once a chunk.
+
+    (An ``xcm(all,x)`` in the force variables would cost a reduction over all beads at
+    every step: 17 % of the run time of a 6,000-bead yarn. The axis drifts by far less
+    than a bead diameter in a chunk.)
+    """
+    xc, yc = sim.positions()[:, :2].mean(axis=0)
+    sim.engine.command(f"variable yarn_xc equal {xc:.17g}\nvariable yarn_yc equal {yc:.17g}")
+
+
 def _twist_fixes(sim) -> None:
     """Orthoradial end forces s = t_0 r theta / L, +e_phi on top ends, -e_phi on bottom ends."""
     cfg = sim.config
     theta = 2 * math.pi * cfg.protocol.twist_turns
     k = sim.beads.stretching_tension * theta / sim.geometry.length  # N per m of radius
+    _set_axis(sim)
     sim.engine.command(f"""
-        variable yarn_xc equal xcm(all,x)
-        variable yarn_yc equal xcm(all,y)
         variable twist_fx atom {-k:.10g}*(y-v_yarn_yc)
         variable twist_fy atom {k:.10g}*(x-v_yarn_xc)
         variable untwist_fx atom {k:.10g}*(y-v_yarn_yc)
@@ -105,6 +123,48 @@ def _twist_fixes(sim) -> None:
         fix twist_top top_ends addforce v_twist_fx v_twist_fy 0
         fix twist_bottom bottom_ends addforce v_untwist_fx v_untwist_fy 0
     """)
+
+
+def _grip_ends(sim, ramp_time: float = 0.0) -> None:
+    """protocol.twist_control = 'grips': every fibre end is held in x, y (z stays free).
+
+    With ``ramp_time`` > 0 (the twist) the ends turn about the yarn's axis, the top ends
+    by +theta/2 and the bottom ends by -theta/2, the angle rising as
+    (1 - cos(pi tau / ramp_time)) / 2 over ramp_time; without it (the separation) they
+    stay where they are. fix move sets x, y; its NULL z is integrated under the forces,
+    so the end tensions act as before. The other beads keep the stage's integrator.
+    """
+    theta = 2 * math.pi * sim.config.protocol.twist_turns
+    xc, yc = sim.positions()[:, :2].mean(axis=0)
+    tr = max(ramp_time, 1e-300)
+    turn = theta / 2 if ramp_time > 0 else 0.0
+    commands = [
+        "group ends union top_ends bottom_ends",
+        "group inner subtract all ends",
+        "unfix integrate",
+        f"fix integrate inner {sim.integrator}",
+        "fix grip_origin ends store/state 0 x y",
+        f"variable grip_tau equal time-{sim.engine.time:.17g}",
+        f"variable grip_u equal (v_grip_tau<{tr:.10g})*v_grip_tau/{tr:.10g}+(v_grip_tau>={tr:.10g})",
+        "variable grip_s equal 0.5*(1-cos(PI*v_grip_u))",
+        f"variable grip_ds equal (v_grip_tau<{tr:.10g})*0.5*PI/{tr:.10g}*sin(PI*v_grip_u)",
+    ]
+    for group, sign in (("top_ends", 1), ("bottom_ends", -1)):
+        phi, rate = f"{sign * turn:.17g}*v_grip_s", f"{sign * turn:.17g}*v_grip_ds"
+        X, Y = f"(f_grip_origin[1]-{xc:.17g})", f"(f_grip_origin[2]-{yc:.17g})"
+        commands += [
+            f"variable {group}_dx atom {X}*(cos({phi})-1)-{Y}*sin({phi})",
+            f"variable {group}_dy atom {X}*sin({phi})+{Y}*(cos({phi})-1)",
+            f"variable {group}_vx atom -({rate})*({X}*sin({phi})+{Y}*cos({phi}))",
+            f"variable {group}_vy atom ({rate})*({X}*cos({phi})-{Y}*sin({phi}))",
+            f"fix grip_{group} {group} move variable v_{group}_dx v_{group}_dy NULL v_{group}_vx v_{group}_vy NULL",
+        ]
+    sim.engine.command("\n".join(commands))
+
+
+def _release_ends(sim) -> None:
+    sim.engine.command(f"unfix grip_top_ends\nunfix grip_bottom_ends\nunfix grip_origin\nunfix integrate\n"
+                       f"fix integrate all {sim.integrator}")
 
 
 class Stretch(Stage):
@@ -156,9 +216,11 @@ class Twist(Stage):
     def setup(self, sim):
         super().setup(sim)
         _set_friction(sim, sim.config.protocol.twist_friction)
-        sim.current_friction = sim.config.protocol.twist_friction
         _tension_fixes(sim)
-        _twist_fixes(sim)
+        if sim.config.protocol.twist_control == "grips":
+            _grip_ends(sim, ramp_time=0.5 * sim.config.protocol.twist_time * sim.beads.transit_time)
+        else:
+            _twist_fixes(sim)
         sim.engine.command(f"fix calm all viscous {sim.beads.twist_drag:.10g}")
         self.locked = False
 
@@ -169,6 +231,7 @@ class Twist(Stage):
 
     def advance(self, sim):
         sim.engine.run(sim.chunk_steps, setup=not self.history or self.history[-1].get("relock", False))
+        _set_axis(sim)
         tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
         row = {"step": sim.engine.step, "time": sim.engine.time, "theta": tw.twist_angle,
                "theta_spread": tw.twist_spread, "R": tw.radius, "friction": sim.current_friction,
@@ -182,7 +245,6 @@ class Twist(Stage):
             # Twist settled at low friction: raise friction to mu_m, remove the damping,
             # and let the yarn settle once more under the full friction.
             _set_friction(sim, sim.config.material.friction)
-            sim.current_friction = sim.config.material.friction
             sim.engine.command("unfix calm")
             self.locked = True
             self.lock_time = sim.engine.time
@@ -197,7 +259,11 @@ class Twist(Stage):
 
     def teardown(self, sim):
         tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
-        sim.engine.command("unfix stretch_top\nunfix stretch_bottom\nunfix twist_top\nunfix twist_bottom")
+        sim.engine.command("unfix stretch_top\nunfix stretch_bottom")
+        if sim.config.protocol.twist_control == "grips":
+            _release_ends(sim)
+        else:
+            sim.engine.command("unfix twist_top\nunfix twist_bottom")
         return {"twist": tw.as_dict(), "steps": sim.engine.step - self.start_step}
 
 
@@ -212,6 +278,10 @@ def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
     return np.where(g.brush == 0, -(per_fibre - mean_b), per_fibre - mean_a)
 
 
+#: 'probe' schedule: a restart snapshot of the probe every this much in ln t.
+PROBE_SNAPSHOT_SPACING = 0.1
+
+
 class ForceSeparation(Stage):
     """Tension on brush A's bottom ends and brush B's top ends rises until they separate.
 
@@ -223,6 +293,18 @@ class ForceSeparation(Stage):
     t_M is the tension then. For an unconfined brush the detection lags by about
     sqrt(sliding_factor) transit times, an overshoot of ln t of sqrt(sliding_factor) * rate:
     halving the loading rate halves it (the quasi-static check).
+
+    **Loading schedules** (``protocol.loading_schedule``):
+
+    - ``constant``: the rate is ``loading_rate`` from t_0 to t_M;
+    - ``probe`` (default): a probe loads at ``probe_loading_rate`` (10x faster) and
+      writes a restart snapshot every 0.1 in ln t. When the probe's brushes separate, at
+      ln t_probe, the run goes back to the last snapshot at or below
+      ln t_probe - ``probe_margin`` and loads from there at ``loading_rate``; t_M is where
+      that quasi-static loading separates them. Below the snapshot nothing slides, and
+      elastic loading does not depend on the rate; the quasi-static part spans at least
+      probe_margin in ln t (0.6 = 30 L/c at 0.02). If the quasi-static loading separates
+      at once (within 0.1 of its start), the margin was too small: it goes back further.
     """
 
     name = "separate"
@@ -230,22 +312,65 @@ class ForceSeparation(Stage):
     def setup(self, sim):
         super().setup(sim)
         p = sim.config.protocol
+        self.z0 = sim.positions()[:, 2].copy()
+        self.last_slips = np.zeros(sim.geometry.n_fibres)
+        self.last_time = sim.engine.time
+        self.phase = "probe" if p.loading_schedule == "probe" else "quasi-static"
+        self.rate = p.probe_loading_rate if self.phase == "probe" else p.loading_rate
+        self.ramp_time, self.ramp_ln = sim.engine.time, 0.0  # ln t = ramp_ln + rate (time - ramp_time)
+        self.snapshots: list[dict] = []
+        self.earlier_transits = 0.0  # probe time already spent before a rollback
+        self.earlier_steps = 0
+        self.probe_results: list[dict] = []
+        self.fresh = True  # the next run chunk needs LAMMPS's setup
+        self._fixes(sim)
+        if self.phase == "probe":
+            self._snapshot(sim, 0.0)
+
+    def _fixes(self, sim):
         _set_friction(sim, sim.config.material.friction)
-        sim.current_friction = sim.config.material.friction
         _tension_fixes(sim)
-        if p.twist_turns > 0:
+        if sim.config.protocol.twist_control == "grips":
+            _grip_ends(sim)
+        elif sim.config.protocol.twist_turns > 0:
             _twist_fixes(sim)
         t0 = sim.beads.stretching_tension
-        rate = p.loading_rate / sim.beads.transit_time  # growth rate of ln t, 1/s
+        rate = self.rate / sim.beads.transit_time  # growth rate of ln t, 1/s
         sim.engine.command(f"""
-            variable extra_tension equal {t0:.10g}*(exp({rate:.10g}*(time-{self.start_time:.17g}))-1)
+            variable extra_tension equal {t0:.10g}*(exp({self.ramp_ln:.17g}+{rate:.10g}*(time-{self.ramp_time:.17g}))-1)
             variable minus_extra_tension equal -v_extra_tension
             fix pull_A bottom_A addforce 0 0 v_minus_extra_tension
             fix pull_B top_B addforce 0 0 v_extra_tension
         """)
-        self.z0 = sim.positions()[:, 2].copy()
-        self.last_slips = np.zeros(sim.geometry.n_fibres)
-        self.last_time = sim.engine.time
+
+    def _snapshot(self, sim, ln_t):
+        path = sim.directory / f".separate_probe_{len(self.snapshots)}.restart"
+        sim.engine.command(f"write_restart {path}")
+        self.snapshots.append({"ln_t": ln_t, "time": sim.engine.time, "step": sim.engine.step, "path": path,
+                               "last_slips": self.last_slips.copy(), "last_time": self.last_time})
+
+    def _rollback(self, sim, ln_separated):
+        """Go back to a snapshot probe_margin below ln_separated; load quasi-statically from there."""
+        p = sim.config.protocol
+        below = [s for s in self.snapshots if s["ln_t"] <= ln_separated - p.probe_margin] or self.snapshots[:1]
+        snap = below[-1]
+        self.probe_results.append({"ln_t_separated": ln_separated, "restart_ln_t": snap["ln_t"],
+                                   "rate": self.rate})
+        self.earlier_transits += self.transits(sim)
+        self.earlier_steps += sim.engine.step - self.start_step
+        sim.restart_engine(snap["path"], self)
+        self.start_time, self.start_step = sim.engine.time, sim.engine.step
+        self.phase, self.rate = "quasi-static", p.loading_rate
+        self.ramp_time, self.ramp_ln = snap["time"], snap["ln_t"]
+        self.last_slips, self.last_time = snap["last_slips"].copy(), snap["last_time"]
+        self.restart_snapshot = snap
+        self.snapshots = [s for s in self.snapshots if s["ln_t"] < snap["ln_t"]] + [snap]
+        self._fixes(sim)
+        sim.engine.run(0, setup=True)  # LAMMPS's set-up, so the stage loop can measure at once
+        self.fresh = False
+
+    def transits(self, sim) -> float:
+        return self.earlier_transits + super().transits(sim)
 
     def tension(self, sim) -> float:
         """The applied tension t (N) on the pulled ends."""
@@ -257,24 +382,37 @@ class ForceSeparation(Stage):
         return {"t/t0": self.history[-1]["t_over_t0"], "sliding": self.history[-1]["sliding_fraction"]}
 
     def advance(self, sim):
-        sim.engine.run(sim.chunk_steps, setup=not self.history)
+        sim.engine.run(sim.chunk_steps, setup=self.fresh)
+        self.fresh = False
         p = sim.config.protocol
+        _set_axis(sim)
         slips = fibre_slips(sim, self.z0, sim.positions()[:, 2])
         now = sim.engine.time
         speed = (slips - self.last_slips) / (now - self.last_time)
         self.last_slips, self.last_time = slips, now
         t0 = sim.beads.stretching_tension
         t = self.tension(sim)
-        creep = 0.5 * sim.beads.sound_speed * p.prestrain * p.loading_rate * t / t0
-        row = {"step": sim.engine.step, "time": now, "t": t, "t_over_t0": t / t0,
+        creep = 0.5 * sim.beads.sound_speed * p.prestrain * self.rate * t / t0
+        row = {"step": sim.engine.step, "time": now, "phase": self.phase, "t": t, "t_over_t0": t / t0,
                "median_slip": float(np.median(slips)), "max_slip": float(slips.max()),
                "median_slip_speed": float(np.median(speed)), "creep_speed": creep,
                "sliding_fraction": float(np.mean(speed > p.sliding_factor * creep)),
                "kinetic_energy": sim.engine.thermo("ke")}
         self.history.append(row)
+        ln_t = math.log(t / t0)
         if row["sliding_fraction"] >= 0.5:
+            if self.phase == "probe":
+                self._rollback(sim, ln_t)
+                return False
+            start = self.ramp_ln
+            if ln_t - start < PROBE_SNAPSHOT_SPACING and start > 0 and p.loading_schedule == "probe":
+                # separated as soon as the quasi-static loading began: start lower
+                self._rollback(sim, start)
+                return False
             self.t_M = t
             return True
+        if self.phase == "probe" and ln_t - self.snapshots[-1]["ln_t"] >= PROBE_SNAPSHOT_SPACING:
+            self._snapshot(sim, ln_t)
         if t / t0 > p.max_tension_ratio:
             raise StageError(f"stage separate: no separation up to t/t0 = {t / t0:.4g} "
                              f"(protocol.max_tension_ratio = {p.max_tension_ratio:g}); "
@@ -284,9 +422,14 @@ class ForceSeparation(Stage):
     def teardown(self, sim):
         t0 = sim.beads.stretching_tension
         tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
+        for snap in self.snapshots:
+            if sim.engine.is_root:
+                snap["path"].unlink(missing_ok=True)
         return {"t0": t0, "t_M": self.t_M, "t_M_over_t0": self.t_M / t0, "T_0": sim.geometry.n_fibres * t0 / 2,
                 "T_M": sim.geometry.n_fibres * self.t_M / 2, "twist_at_t_M": tw.as_dict(),
-                "steps": sim.engine.step - self.start_step}
+                "loading_schedule": sim.config.protocol.loading_schedule, "probes": self.probe_results,
+                "quasi_static_start_ln_t": self.ramp_ln,
+                "steps": self.earlier_steps + sim.engine.step - self.start_step}
 
 
 class DisplacementSeparation(Stage):
@@ -298,17 +441,18 @@ class DisplacementSeparation(Stage):
         super().setup(sim)
         p = sim.config.protocol
         _set_friction(sim, sim.config.material.friction)
-        sim.current_friction = sim.config.material.friction
         t0 = sim.beads.stretching_tension
         v = p.grip_speed * sim.beads.sound_speed
         tr = GRIP_START_TRANSITS * sim.beads.transit_time
         # The grips hold their x, y (and so the twist) and start smoothly: their speed
         # rises as v (1 - exp(-time / tr)), so the start sends no shock down the yarn.
+        # twist_control = 'grips': the free ends (top_A, bottom_B) stay held in x, y too
+        held = "top_A bottom_B" if p.twist_control == "grips" else ""
         sim.engine.command(f"""
             fix stretch_top top_A addforce 0 0 {t0:.10g}
             fix stretch_bottom bottom_B addforce 0 0 {-t0:.10g}
             group grips union bottom_A top_B
-            group free subtract all grips
+            group free subtract all grips {held}
             unfix integrate
             fix integrate free {sim.integrator}
             variable grip_tau equal time-{self.start_time:.17g}
@@ -319,6 +463,8 @@ class DisplacementSeparation(Stage):
             variable grip_zero equal 0
             fix grip_A bottom_A move variable v_grip_zero v_grip_zero v_grip_minus_dz v_grip_zero v_grip_zero v_grip_minus_vz
             fix grip_B top_B move variable v_grip_zero v_grip_zero v_grip_dz v_grip_zero v_grip_zero v_grip_vz
+            {"fix hold_A top_A move variable v_grip_zero v_grip_zero NULL v_grip_zero v_grip_zero NULL" if held else ""}
+            {"fix hold_B bottom_B move variable v_grip_zero v_grip_zero NULL v_grip_zero v_grip_zero NULL" if held else ""}
             compute grip_force_A bottom_A reduce sum fz
             compute grip_force_B top_B reduce sum fz
             fix grip_force all ave/time 1 {sim.chunk_steps} {sim.chunk_steps} c_grip_force_A c_grip_force_B
