@@ -8,6 +8,8 @@ import sys
 import numpy as np
 import pytest
 
+import yarnmd
+
 from yarnmd.build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE, build
 from yarnmd.cli import main
 from yarnmd.config import Config, load_config
@@ -24,7 +26,7 @@ def test_build_writes_data_input_resolved_config_and_versions(in_tmp):
     files = [BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE]
     assert sorted(p.name for p in b.directory.iterdir()) == sorted(files)
     text = (b.directory / CONFIG_FILE).read_text()
-    assert "# yarnmd 0.1.0" in text and "# lammps 20" in text
+    assert f"# yarnmd {yarnmd.__version__}" in text and "# lammps 20" in text
     assert load_config(b.directory / CONFIG_FILE) == cfg
     assert not [p for p in in_tmp.iterdir() if p.name.startswith(".")]  # no staging folder left
 

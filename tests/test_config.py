@@ -67,7 +67,6 @@ BAD = [
     ("material.friction=-0.1", "material.friction", ">= 0"),
     ("numerics.contact_model=hooke", "numerics.contact_model", "'hertz/history', 'granular'"),
     ("protocol.loading_schedule=fast", "protocol.loading_schedule", "'constant', 'probe'"),
-    ("protocol.twist_control=torque", "protocol.twist_control", "'force', 'grips'"),
     ("protocol.probe_margin=0", "protocol.probe_margin", "> 0"),
     ("material.young_modulus=0", "material.young_modulus", "> 0"),
     ("material.contact_modulus=-1e9", "material.contact_modulus", "> 0"),

@@ -185,10 +185,6 @@ class Protocol(_Section):
                               _between(0.0, 0.1))
     twist_turns: float = _param(2.0, "nominal twist theta / 2 pi imposed by the orthoradial end forces", "turns",
                                 _non_negative)
-    twist_control: str = _param("force", "'force': orthoradial end forces s = t_0 r theta / L (the paper's "
-                                "simulations); 'grips': every fibre end is turned about the axis, top by +theta/2 "
-                                "and bottom by -theta/2, its x, y held from then on, z free under t_0 (clamps, "
-                                "as in the experiments)", "", _one_of("force", "grips"))
     twist_friction: float = _param(0.05, "friction coefficient while twisting (the paper: 0.05)", "",
                                    _non_negative)
     separation: str = _param("force", "'force': raise the tension on brush ends until they separate (the paper's "

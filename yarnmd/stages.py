@@ -8,11 +8,6 @@
    at radius r_i. In equilibrium each fibre is then a helix with tan(alpha) = s / t_0 =
    r theta / L, the same twist theta for every fibre. Runs until the measured twist has
    settled. Then friction is raised to mu_m, the damping removed, and the yarn settles.
-   With ``protocol.twist_control = 'grips'`` the ends are turned instead, like clamps:
-   +theta/2 at the top, -theta/2 at the bottom, then held in x, y through separation
-   (:func:`_grip_ends`). Forces set a torque and the twist follows; at low friction and
-   large twist nothing holds the ends radially, and their radius, and so the torque,
-   can run away. Grips set the angle and cannot.
 3. Separation, either
    - :class:`ForceSeparation` (the paper's simulations): keeping t_0 and s, the tension on
      the bottom ends of brush A and the top ends of brush B grows exponentially,
@@ -125,48 +120,6 @@ def _twist_fixes(sim) -> None:
     """)
 
 
-def _grip_ends(sim, ramp_time: float = 0.0) -> None:
-    """protocol.twist_control = 'grips': every fibre end is held in x, y (z stays free).
-
-    With ``ramp_time`` > 0 (the twist) the ends turn about the yarn's axis, the top ends
-    by +theta/2 and the bottom ends by -theta/2, the angle rising as
-    (1 - cos(pi tau / ramp_time)) / 2 over ramp_time; without it (the separation) they
-    stay where they are. fix move sets x, y; its NULL z is integrated under the forces,
-    so the end tensions act as before. The other beads keep the stage's integrator.
-    """
-    theta = 2 * math.pi * sim.config.protocol.twist_turns
-    xc, yc = sim.positions()[:, :2].mean(axis=0)
-    tr = max(ramp_time, 1e-300)
-    turn = theta / 2 if ramp_time > 0 else 0.0
-    commands = [
-        "group ends union top_ends bottom_ends",
-        "group inner subtract all ends",
-        "unfix integrate",
-        f"fix integrate inner {sim.integrator}",
-        "fix grip_origin ends store/state 0 x y",
-        f"variable grip_tau equal time-{sim.engine.time:.17g}",
-        f"variable grip_u equal (v_grip_tau<{tr:.10g})*v_grip_tau/{tr:.10g}+(v_grip_tau>={tr:.10g})",
-        "variable grip_s equal 0.5*(1-cos(PI*v_grip_u))",
-        f"variable grip_ds equal (v_grip_tau<{tr:.10g})*0.5*PI/{tr:.10g}*sin(PI*v_grip_u)",
-    ]
-    for group, sign in (("top_ends", 1), ("bottom_ends", -1)):
-        phi, rate = f"{sign * turn:.17g}*v_grip_s", f"{sign * turn:.17g}*v_grip_ds"
-        X, Y = f"(f_grip_origin[1]-{xc:.17g})", f"(f_grip_origin[2]-{yc:.17g})"
-        commands += [
-            f"variable {group}_dx atom {X}*(cos({phi})-1)-{Y}*sin({phi})",
-            f"variable {group}_dy atom {X}*sin({phi})+{Y}*(cos({phi})-1)",
-            f"variable {group}_vx atom -({rate})*({X}*sin({phi})+{Y}*cos({phi}))",
-            f"variable {group}_vy atom ({rate})*({X}*cos({phi})-{Y}*sin({phi}))",
-            f"fix grip_{group} {group} move variable v_{group}_dx v_{group}_dy NULL v_{group}_vx v_{group}_vy NULL",
-        ]
-    sim.engine.command("\n".join(commands))
-
-
-def _release_ends(sim) -> None:
-    sim.engine.command(f"unfix grip_top_ends\nunfix grip_bottom_ends\nunfix grip_origin\nunfix integrate\n"
-                       f"fix integrate all {sim.integrator}")
-
-
 class Stretch(Stage):
     """t_0 on both ends of every fibre, damped, until the fibres' strain has settled."""
 
@@ -217,10 +170,7 @@ class Twist(Stage):
         super().setup(sim)
         _set_friction(sim, sim.config.protocol.twist_friction)
         _tension_fixes(sim)
-        if sim.config.protocol.twist_control == "grips":
-            _grip_ends(sim, ramp_time=0.5 * sim.config.protocol.twist_time * sim.beads.transit_time)
-        else:
-            _twist_fixes(sim)
+        _twist_fixes(sim)
         sim.engine.command(f"fix calm all viscous {sim.beads.twist_drag:.10g}")
         self.locked = False
 
@@ -259,11 +209,7 @@ class Twist(Stage):
 
     def teardown(self, sim):
         tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
-        sim.engine.command("unfix stretch_top\nunfix stretch_bottom")
-        if sim.config.protocol.twist_control == "grips":
-            _release_ends(sim)
-        else:
-            sim.engine.command("unfix twist_top\nunfix twist_bottom")
+        sim.engine.command("unfix stretch_top\nunfix stretch_bottom\nunfix twist_top\nunfix twist_bottom")
         return {"twist": tw.as_dict(), "steps": sim.engine.step - self.start_step}
 
 
@@ -330,9 +276,7 @@ class ForceSeparation(Stage):
     def _fixes(self, sim):
         _set_friction(sim, sim.config.material.friction)
         _tension_fixes(sim)
-        if sim.config.protocol.twist_control == "grips":
-            _grip_ends(sim)
-        elif sim.config.protocol.twist_turns > 0:
+        if sim.config.protocol.twist_turns > 0:
             _twist_fixes(sim)
         t0 = sim.beads.stretching_tension
         rate = self.rate / sim.beads.transit_time  # growth rate of ln t, 1/s
@@ -446,13 +390,11 @@ class DisplacementSeparation(Stage):
         tr = GRIP_START_TRANSITS * sim.beads.transit_time
         # The grips hold their x, y (and so the twist) and start smoothly: their speed
         # rises as v (1 - exp(-time / tr)), so the start sends no shock down the yarn.
-        # twist_control = 'grips': the free ends (top_A, bottom_B) stay held in x, y too
-        held = "top_A bottom_B" if p.twist_control == "grips" else ""
         sim.engine.command(f"""
             fix stretch_top top_A addforce 0 0 {t0:.10g}
             fix stretch_bottom bottom_B addforce 0 0 {-t0:.10g}
             group grips union bottom_A top_B
-            group free subtract all grips {held}
+            group free subtract all grips
             unfix integrate
             fix integrate free {sim.integrator}
             variable grip_tau equal time-{self.start_time:.17g}
@@ -463,8 +405,6 @@ class DisplacementSeparation(Stage):
             variable grip_zero equal 0
             fix grip_A bottom_A move variable v_grip_zero v_grip_zero v_grip_minus_dz v_grip_zero v_grip_zero v_grip_minus_vz
             fix grip_B top_B move variable v_grip_zero v_grip_zero v_grip_dz v_grip_zero v_grip_zero v_grip_vz
-            {"fix hold_A top_A move variable v_grip_zero v_grip_zero NULL v_grip_zero v_grip_zero NULL" if held else ""}
-            {"fix hold_B bottom_B move variable v_grip_zero v_grip_zero NULL v_grip_zero v_grip_zero NULL" if held else ""}
             compute grip_force_A bottom_A reduce sum fz
             compute grip_force_B top_B reduce sum fz
             fix grip_force all ave/time 1 {sim.chunk_steps} {sim.chunk_steps} c_grip_force_A c_grip_force_B
