@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import yarnmd
-
 from yarnmd.build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE, build
 from yarnmd.cli import main
 from yarnmd.config import Config, load_config

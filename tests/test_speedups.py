@@ -46,9 +46,11 @@ def test_the_probe_schedule_gives_the_same_amplification_in_fewer_steps(pairs):
     sep = probe["stages"]["separate"]
     # the probe separated above where the quasi-static loading started, and t_M was found
     # by the quasi-static loading, above its start
-    (p,) = sep["probes"]
-    assert sep["quasi_static_start_ln_t"] <= p["ln_t_separated"] - 0.6 + 1e-9
-    assert sep["quasi_static_start_ln_t"] < probe["ln_T_M_over_T0"]
+    first, last = sep["probes"][0], sep["probes"][-1]
+    assert first["rate"] == 0.2 and all(p["rate"] == 0.02 for p in sep["probes"][1:])
+    assert sep["quasi_static_start_ln_t"] == last["restart_ln_t"] <= first["ln_t_separated"] - 0.6 + 1e-9
+    # t_M came from the slow loading, more than 0.1 above its start (else it went back again)
+    assert probe["ln_T_M_over_T0"] >= sep["quasi_static_start_ln_t"] + 0.1 - 1e-9
     assert probe["steps"]["separate"] < ref["steps"]["separate"]
 
 

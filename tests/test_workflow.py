@@ -109,3 +109,17 @@ def test_a_value_with_a_slash_does_not_make_a_subfolder(tmp_path):
     sweep.write_text('[sweep]\nroot = "runs"\n[vary]\n"numerics.contact_model" = ["granular", "hertz/history"]\n')
     names = [p.name for p in load_sweep(sweep).points()]
     assert names[1].startswith("contact_model=hertz-history_") and all("/" not in n for n in names)
+
+
+@pytest.mark.lammps
+def test_a_second_sweep_file_into_the_same_root_runs_its_points(tmp_path):
+    write_sweep(tmp_path, "[0]")
+    assert snakemake(tmp_path, "--cores", "2").returncode == 0
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "sweep.toml").write_text((tmp_path / "sweep.toml").read_text().replace('root = "runs"', 'root = "../runs"')
+                                      .replace("[0]", "[0.5]"))
+    proc = snakemake(other, "--cores", "2")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert jobs_run(proc) == 1
+    assert (tmp_path / "runs" / "analysis" / "results.csv").read_text().count("\n") == 3  # both points

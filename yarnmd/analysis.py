@@ -121,7 +121,9 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     H = float(model.hercules_number(model.MU_OVER_MU_M_SIMULATION * mu_m, theta, R, L))
     cal = (result.get("friction_calibration") or {}).get("mu_m") or {}
     row = {
-        "run": str(folder), "separation": cfg.protocol.separation, "N": n, "L": L, "R": R, "L_over_R": L / R,
+        "run": str(folder), "yarnmd": result.get("versions", {}).get("yarnmd"),
+        **_numerics_used(folder / "config.toml"),
+        "separation": cfg.protocol.separation, "N": n, "L": L, "R": R, "L_over_R": L / R,
         "L_over_R_nominal": cfg.yarn.yarn_length / cfg.yarn.radius,
         "mu_m": mu_m, "mu_eff_chain": cal.get("effective", float("nan")),
         "theta": theta, "theta_spread": twist.twist_spread, "theta_turns": theta / (2 * math.pi),
@@ -183,6 +185,19 @@ class TwistLawFit:
                 "paper_alpha": PAPER_ALPHA, "n_runs": self.n_runs, "n_twisted": self.n_twisted,
                 "rms_residual_eq2": self.rms_eq2, "rms_residual_eq6b": self.rms_eq6b,
                 "agrees": self.agrees, "verdict": self.verdict}
+
+
+#: What yarnmd 0.1.0 ran with before the config had these fields.
+_BEFORE_THE_FIELD = {("numerics", "contact_model"): "granular", ("protocol", "loading_schedule"): "constant"}
+
+
+def _numerics_used(config_file: Path) -> dict:
+    """The contact law and loading schedule a run used; a config written by yarnmd 0.1.0
+    has neither field and ran pair_style granular at a constant loading rate."""
+    import tomllib
+
+    raw = tomllib.loads(config_file.read_text())
+    return {key: raw.get(section, {}).get(key, legacy) for (section, key), legacy in _BEFORE_THE_FIELD.items()}
 
 
 def fit_twist_law(table: pd.DataFrame) -> TwistLawFit:

@@ -247,10 +247,13 @@ class ForceSeparation(Stage):
       writes a restart snapshot every 0.1 in ln t. When the probe's brushes separate, at
       ln t_probe, the run goes back to the last snapshot at or below
       ln t_probe - ``probe_margin`` and loads from there at ``loading_rate``; t_M is where
-      that quasi-static loading separates them. Below the snapshot nothing slides, and
-      elastic loading does not depend on the rate; the quasi-static part spans at least
-      probe_margin in ln t (0.6 = 30 L/c at 0.02). If the quasi-static loading separates
-      at once (within 0.1 of its start), the margin was too small: it goes back further.
+      that quasi-static loading separates them, so the quasi-static part spans at least
+      probe_margin in ln t (0.6 = 30 L/c at 0.02). The fast probe loosens the yarn as it
+      nears its separation: restarted from there, the quasi-static loading separates at
+      once. So when it separates within 0.1 of its start, the run goes back another
+      probe_margin. (N = 20, L/R = 60, mu_m = 1: the probe separated at 4.1, the loading
+      from 3.5 and 2.9 separated at once, from 2.3 at 3.06; a constant rate gives 3.08.
+      validation/speedups has the comparisons.)
     """
 
     name = "separate"
@@ -308,7 +311,10 @@ class ForceSeparation(Stage):
         self.ramp_time, self.ramp_ln = snap["time"], snap["ln_t"]
         self.last_slips, self.last_time = snap["last_slips"].copy(), snap["last_time"]
         self.restart_snapshot = snap
-        self.snapshots = [s for s in self.snapshots if s["ln_t"] < snap["ln_t"]] + [snap]
+        for later in [s for s in self.snapshots if s["ln_t"] > snap["ln_t"]]:
+            if sim.engine.is_root:
+                later["path"].unlink(missing_ok=True)
+        self.snapshots = [s for s in self.snapshots if s["ln_t"] <= snap["ln_t"]]
         self._fixes(sim)
         sim.engine.run(0, setup=True)  # LAMMPS's set-up, so the stage loop can measure at once
         self.fresh = False

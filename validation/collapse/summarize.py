@@ -31,20 +31,31 @@ def main():
                                           "ln_max": float(rows["ln_T_M_over_T0"].max())}
     overall = fit_twist_law(twist_series).as_dict() if len(twist_series) else None
     by_n = {f"N={n}": fit_twist_law(rows).alpha for n, rows in twist_series.groupby("N")}
-    lengths = table[(table["N"] == 20) & np.isclose(table["mu_m"], 0.5) & np.isclose(table["theta_nominal"],
-                                                                                       2 * np.pi * 3.02)]
-    slope = None
-    if lengths["L_over_R_nominal"].nunique() >= 2:
+    # the N check: N = 20 against N = 40, over the frictions both have
+    both = twist_series[twist_series["N"].isin([20, 40])]
+    common = set(both[both["N"] == 20]["mu_m"]) & set(both[both["N"] == 40]["mu_m"])
+    pair = {f"N={n}": fit_twist_law(rows[rows["mu_m"].isin(common)]).alpha for n, rows in both.groupby("N")}
+    n20_vs_n40 = ({"mu_m": sorted(common), **pair,
+                   "spread": abs(pair["N=20"] - pair["N=40"]) / np.mean(list(pair.values()))}
+                  if len(pair) == 2 and common else None)
+    # fig. 2(b): every (N, mu_m, nominal twist) run at two or more lengths
+    slopes = []
+    for (n, mu, theta), rows in table.groupby(["N", "mu_m", "theta_nominal"]):
+        if rows["L_over_R_nominal"].nunique() < 2:
+            continue
         # the paper: ln(T_M/T_0) = gamma^2 g(L/R) with g ~ L/R, i.e. ln ~ theta^2 R / L at fixed theta
-        x = 1.0 / lengths["L_over_R"].to_numpy()
-        y = lengths["ln_T_M_over_T0"].to_numpy()
-        slope = {"ln_vs_R_over_L_slope": float(np.polyfit(x, y, 1)[0]),
-                 "intercept": float(np.polyfit(x, y, 1)[1]),
-                 "points": lengths[["L_over_R", "theta", "ln_T_M_over_T0"]].to_dict("records")}
+        x = 1.0 / rows["L_over_R"].to_numpy()
+        y = rows["ln_T_M_over_T0"].to_numpy()
+        fit = np.polyfit(x, y, 1)
+        slopes.append({"N": int(n), "mu_m": float(mu), "theta_nominal": float(theta),
+                       "ln_vs_R_over_L_slope": float(fit[0]), "intercept": float(fit[1]),
+                       "eq2_slope": float(PAPER_ALPHA * mu * rows["theta"].median() ** 2),
+                       "points": rows[["L_over_R", "theta", "gamma", "ln_T_M_over_T0", "yarnmd"]].to_dict("records")})
     summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "alpha_by_N": by_n,
                "N_spread": (max(by_n.values()) - min(by_n.values())) / np.mean(list(by_n.values()))
                if len(by_n) >= 2 else None,
-               "length_scaling": slope, "skipped": [{"run": r, "reason": w} for r, w in a.skipped],
+               "N20_vs_N40": n20_vs_n40,
+               "length_scaling": slopes, "skipped": [{"run": r, "reason": w} for r, w in a.skipped],
                "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     print(json.dumps(summary, indent=2, default=float))
