@@ -80,7 +80,10 @@ def bare_once(run_dir: Path, commands: Path, steps: int) -> dict:
                           env=child_environment(), capture_output=True, text=True)
     loops = re.findall(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps", proc.stdout)
     seconds, n = max(((float(t), int(s)) for t, s in loops), key=lambda x: x[1])
-    return {"seconds": seconds, "steps": n}
+    # LAMMPS's own profile of that run: where the time goes, in % of the loop time
+    sections = dict(re.findall(r"^(Pair|Bond|Neigh|Comm|Output|Modify|Other)\s*\|.*?([0-9.]+)\s*$",
+                               proc.stdout[proc.stdout.rfind("MPI task timing breakdown"):], flags=re.M))
+    return {"seconds": seconds, "steps": n, "profile_percent": {k: float(v) for k, v in sections.items()}}
 
 
 def main():
@@ -125,6 +128,8 @@ def main():
     rows["overhead_driver_vs_bare"] = rows["bare"]["median_bead_steps_per_s"] / rows["driver"]["median_bead_steps_per_s"] - 1
     rows["speedup_2_ranks"] = rows["driver_2_ranks"]["median_bead_steps_per_s"] / rows["driver"]["median_bead_steps_per_s"]
     rows["beads"] = beads
+    rows["bare_profile_percent_median"] = {
+        k: statistics.median(r["profile_percent"][k] for r in results["bare"]) for k in results["bare"][0]["profile_percent"]}
     print(json.dumps(rows, indent=2))
 
 

@@ -7,8 +7,10 @@ twist with nominal mu_m theta^2 R / L = 3 (ln(T_M/T_0) about 2), everything else
 defaults (gran/hertz/history contacts, the probe loading schedule, timestep 0.3 sqrt(m/k)).
 Every repeat is a fresh build and a full ``yarnmd run`` (stretch, twist, separation) in
 ``benchmarks/runs/<case>_np<ranks>_r<k>/`` (not committed); a finished repeat is not run
-again, so the script resumes where it was stopped. Results go to ``point_cost.json``; the
-table printed gives the median over the repeats and the spread. Nothing is asserted.
+again, so the script resumes where it was stopped, and two copies with different
+``--only`` cases can run side by side, one per core. ``--table`` collects every finished
+repeat into ``point_cost.json`` and prints the median over the repeats and the spread.
+Nothing is asserted.
 """
 
 from __future__ import annotations
@@ -48,23 +50,33 @@ def run_repeat(case: str, ranks: int, k: int) -> dict:
             "total_steps": sum(r["steps"].values()), "total_wall_s": sum(r["wall_time_s"].values())}
 
 
+def collect(ranks: int | None = None) -> list[dict]:
+    """Every finished repeat under benchmarks/runs/, as run_repeat returns it."""
+    done = []
+    for folder in sorted((HERE / "runs").glob("*_np*_r*")):
+        result = folder / "result.json"
+        if not result.exists() or json.loads(result.read_text()).get("status") != "done":
+            continue
+        case, np_, k = folder.name.rsplit("_", 2)
+        done.append(run_repeat(case, int(np_[2:]), int(k[1:])))
+    return done
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--only", nargs="*", choices=list(CASES), default=list(CASES))
     parser.add_argument("--np", type=int, default=1, help="MPI ranks per run")
+    parser.add_argument("--table", action="store_true", help="only collect the finished repeats and print the table")
     args = parser.parse_args()
-    out = HERE / "point_cost.json"
-    done = json.loads(out.read_text()) if out.exists() else []
-    for case in args.only:
-        for k in range(args.repeats):
-            if any(d["case"] == case and d["ranks"] == args.np and d["repeat"] == k for d in done):
-                continue
-            done.append(run_repeat(case, args.np, k))
-            out.write_text(json.dumps(done, indent=1) + "\n")  # after every repeat: resumable
-            d = done[-1]
-            print(f"{case} np{args.np} r{k}: {d['total_wall_s']:.0f} s, {d['total_steps']} steps, "
-                  f"ln {d['ln_T_M_over_T0']:.3f}", flush=True)
+    if not args.table:
+        for case in args.only:
+            for k in range(args.repeats):
+                d = run_repeat(case, args.np, k)  # a finished repeat is read, not run again
+                print(f"{case} np{args.np} r{k}: {d['total_wall_s']:.0f} s, {d['total_steps']} steps, "
+                      f"ln {d['ln_T_M_over_T0']:.3f}", flush=True)
+    done = collect()
+    (HERE / "point_cost.json").write_text(json.dumps(done, indent=1) + "\n")
     print(table(done))
 
 
