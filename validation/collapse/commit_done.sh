@@ -10,6 +10,6 @@ for point in runs/points/*/; do
              "$point"history_*.csv "$point"{twist_end.lammpstrj,separate_end.lammpstrj,separate_end_bonds.dump} \
              "$point"log.lammps "runs/logs/$(basename "$point").log"
 done
-git add -- sweep.toml summarize.py commit_done.sh
+git add -- sweep*.toml summarize.py commit_done.sh
 for f in summary.json series_table.md RESULTS.md analysis; do [ -e "$f" ] && git add -- "$f"; done
 git commit -q -m "${1:-Collapse campaign: finished points}" && echo "committed $(ls runs/points/*/run.done | wc -l) finished points"
