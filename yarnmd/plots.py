@@ -60,6 +60,14 @@ def plot_histories(rows, ax=None):
     return ax
 
 
+def _legend(ax):
+    """A legend inside the axes when short; beside them, so it covers no point, when long."""
+    if len(ax.get_legend_handles_labels()[1]) > 6:
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    else:
+        ax.legend(fontsize=6)
+
+
 def _grouped(table, x, y, xlabel, ylabel, ax=None, line="", sort=False):
     """y against x, one marker per (mu_m, N) group."""
     ax = _axes(ax)
@@ -69,7 +77,7 @@ def _grouped(table, x, y, xlabel, ylabel, ax=None, line="", sort=False):
         ax.plot(values, rows[y], m + line, label=label)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=6)
+    _legend(ax)
     return ax
 
 
@@ -110,7 +118,7 @@ def plot_collapse(table, fit=None, ax=None):
                 label=f"fit: $\\alpha$ = {fit.alpha:.2f}")
     ax.set_xlabel("$\\mathcal{H} = \\mu\\theta^2 R/L$, $\\mu = 1.13\\,\\mu_m$")
     ax.set_ylabel("$\\ln(T_M/T_0)$")
-    ax.legend(fontsize=6)
+    _legend(ax)
     return ax
 
 
