@@ -32,6 +32,7 @@ def main():
             "contact_model": c["numerics"]["contact_model"],
             "loading_schedule": c["protocol"]["loading_schedule"],
             "timestep_fraction": c["numerics"]["timestep_fraction"],
+            "loading_rate": c["protocol"]["loading_rate"],
             "beads": r["geometry"]["n_beads"],
             "ln_T_M_over_T0": r["ln_T_M_over_T0"], "theta": r["theta"],
             **{f"steps_{k}": v for k, v in r["steps"].items()},
@@ -40,7 +41,7 @@ def main():
         })
     table = pd.DataFrame(rows)
     is_ref = ((table.contact_model == "granular") & (table.loading_schedule == "constant")
-              & (table.timestep_fraction == 0.3))
+              & (table.timestep_fraction == 0.3) & (table.loading_rate == 0.02))
     refs = table[is_ref].set_index("yarn")
     table["reference_ln"] = table.yarn.map(refs["ln_T_M_over_T0"])
     table["change_of_ln"] = table.ln_T_M_over_T0 / table.reference_ln - 1
@@ -48,7 +49,7 @@ def main():
     table["speed_up"] = table.reference_wall_s / table.wall_s
     table = table.sort_values(["yarn", "wall_s"], ascending=[True, False])
     table.to_csv(HERE / "results.csv", index=False, float_format="%.6g")
-    cols = ["yarn", "contact_model", "loading_schedule", "timestep_fraction", "ln_T_M_over_T0", "change_of_ln",
+    cols = ["yarn", "contact_model", "loading_schedule", "loading_rate", "timestep_fraction", "ln_T_M_over_T0", "change_of_ln",
             "steps_separate", "wall_twist_s", "wall_separate_s", "wall_s", "speed_up"]
     text = table[cols].to_markdown(index=False, floatfmt=".3g") if rows else "(no finished points)"
     (HERE / "table.md").write_text(text + "\n")
