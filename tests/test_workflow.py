@@ -34,8 +34,9 @@ def snakemake(folder, *args):
 
 
 def jobs_run(proc) -> int:
-    """How many points Snakemake ran ("rule point:" is also the tail of "localrule point:")."""
-    return (proc.stdout + proc.stderr).count("rule point:")
+    """How many points Snakemake started: its "rule point:" or "localrule point:" lines
+    (not "Error in rule point:", which reports a failure of one of them)."""
+    return len(re.findall(r"^(?:local)?rule point:\s*$", proc.stdout + proc.stderr, flags=re.M))
 
 
 @pytest.mark.lammps
