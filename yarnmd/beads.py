@@ -88,7 +88,15 @@ def tsuji_alpha(restitution: float) -> float:
             - 18.022 * e ** 5 + 4.8218 * e ** 6)
 
 
+def hertz_mindlin_stiffness(modulus: float, poisson: float) -> tuple[float, float]:
+    """(k_n, k_t) of gran/hertz/history for two beads of one material: (4/3) E*, 8 G*, with
+    E* = E / (2 (1 - nu^2)) and G* = G / (2 (2 - nu)), G = E / (2 (1 + nu))."""
+    e_star = modulus / (2.0 * (1.0 - poisson ** 2))
+    g_star = modulus / (2.0 * (1.0 + poisson)) / (2.0 * (2.0 - poisson))
+    return 4.0 / 3.0 * e_star, 8.0 * g_star
+
+
 def _contact_damping(modulus, poisson, restitution, mass, diameter) -> float:
-    kn = 4.0 / 3.0 * modulus / (2.0 * (1.0 - poisson ** 2))
+    kn, _ = hertz_mindlin_stiffness(modulus, poisson)
     a_ref = math.sqrt(diameter / 4.0 * REFERENCE_OVERLAP * diameter)
     return tsuji_alpha(restitution) * math.sqrt(kn / (mass / 2.0 * a_ref))

@@ -11,7 +11,7 @@ import string
 from importlib import resources
 from pathlib import Path
 
-from .beads import BeadModel
+from .beads import BeadModel, hertz_mindlin_stiffness
 from .config import Config
 from .geometry import YarnGeometry
 
@@ -66,13 +66,6 @@ def contact_commands(cfg: Config, beads: BeadModel, friction: float | None = Non
     kn, kt = hertz_mindlin_stiffness(m.contact_modulus, m.poisson_ratio)
     g = beads.contact_damping
     return f"pair_style gran/hertz/history {kn:.10g} {kt:.10g} {g:.10g} {g:.10g} {mu:.10g} 1\npair_coeff * *"
-
-
-def hertz_mindlin_stiffness(modulus: float, poisson: float) -> tuple[float, float]:
-    """(k_n, k_t) of gran/hertz/history for two beads of one material: (4/3) E*, 8 G*."""
-    e_star = modulus / (2.0 * (1.0 - poisson ** 2))
-    g_star = modulus / (2.0 * (1.0 + poisson)) / (2.0 * (2.0 - poisson))
-    return 4.0 / 3.0 * e_star, 8.0 * g_star
 
 
 def _id_list(indices) -> str:
