@@ -51,7 +51,9 @@ def contact_commands(cfg: Config, beads: BeadModel, friction: float | None = Non
     - ``hertz/history``: ``pair_style gran/hertz/history``, with a normal and tangential
       dashpot m_eff gamma sqrt(R_eff delta); gamma (``BeadModel.contact_damping``) gives the
       Tsuji damping of the restitution coefficient at the reference overlap 1e-3 d.
-      About 2x faster than the general pair style. Its friction sits in ``pair_style``, so
+      About 2x faster than the general pair style, and not bit-identical to it (damping
+      and the capping of the tangential spring differ in detail; validation/speedups
+      compares their T_M). Its friction sits in ``pair_style``, so
       changing mu issues ``pair_style`` again, which keeps the contact history.
     - ``granular``: ``pair_style granular hertz/material ... mindlin ... damping tsuji``,
       the reference.
