@@ -172,6 +172,9 @@ class Material(_Section):
                             _positive)
     bond_damping_ratio: float = _param(0.5, "axial dashpot as a fraction of the critical damping of a bead pair",
                                        "", _non_negative)
+    rupture_strain: float | None = _param(None, "fibre strain eps_r at which a backbone bond breaks (the rupture "
+                                          "tension is t_r = eps_r E pi a^2); unset: fibres never break", "",
+                                          _positive, kind=float, optional=True)
     contact_restitution: float = _param(0.5, "normal coefficient of restitution of a contact (Tsuji damping)",
                                         "", _between(0.0, 1.0, hi_open=False))
 
@@ -266,6 +269,11 @@ class Config:
             raise ConfigError("protocol.twist_turns", self.protocol.twist_turns,
                               f"gives a twist rate gamma = R theta / L = {gamma:.3g}; must be < 1 "
                               f"(at most {y.yarn_length / (2 * math.pi * y.radius):.3g} turns for this yarn)")
+        eps_r = self.material.rupture_strain
+        if eps_r is not None and eps_r <= self.protocol.prestrain:
+            raise ConfigError("material.rupture_strain", eps_r,
+                              f"must exceed protocol.prestrain = {self.protocol.prestrain:g}, or the fibres break "
+                              "under t_0 alone")
         if y.yarn_length < 2 * y.bead_spacing:
             raise ConfigError("yarn.length", y.yarn_length, "must hold at least three beads (>= 2 bead_spacing)")
 

@@ -70,6 +70,21 @@ def contact_commands(cfg: Config, beads: BeadModel, friction: float | None = Non
     return f"pair_style gran/hertz/history {kn:.10g} {kt:.10g} {g:.10g} {g:.10g} {mu:.10g} 1\npair_coeff * *"
 
 
+def _bond_values(cfg: Config) -> dict:
+    """bpm/spring without breaking, or breaking at material.rupture_strain.
+
+    Breaking bonds need ``overlay/pair yes`` (or newton bond off), which in turn needs
+    special_bonds weights of 1: harmless here, since neigh_modify exclude molecule/intra
+    already keeps beads of one fibre out of each other's contacts.
+    """
+    eps_r = cfg.material.rupture_strain
+    if eps_r is None:
+        return {"bond_options": "break no smooth no", "bond_break_strain": "1.0", "special_lj": "0 1 1",
+                "bond_note": "it never breaks"}
+    return {"bond_options": "overlay/pair yes break yes smooth no", "bond_break_strain": f"{eps_r:.10g}",
+            "special_lj": "1 1 1", "bond_note": f"it breaks at the strain {eps_r:.10g} (material.rupture_strain)"}
+
+
 def _id_list(indices) -> str:
     return " ".join(str(int(i) + 1) for i in indices)
 
@@ -84,6 +99,7 @@ def _values(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: st
         "integrator": integrator, "bead_rotation_note": note,
         "contact_model": cfg.numerics.contact_model,
         "contact_commands": contact_commands(cfg, beads),
+        **_bond_values(cfg),
         "bond_stiffness": f"{beads.bond_stiffness:.10g}",
         "bond_damping": f"{beads.bond_damping:.10g}",
         "neighbor_skin": f"{beads.neighbor_skin:.10g}",

@@ -178,6 +178,11 @@ class Simulation:
             self._positions_step = step
         return self._positions
 
+    def broken_bonds(self) -> int:
+        """Backbone bonds broken so far (none unless material.rupture_strain is set)."""
+        intact_x2 = self.engine.lmp.extract_compute("intact_bonds_x2", 0, 0)
+        return int(round(self.geometry.n_fibres * (self.beads_per_fibre - 1) - intact_x2 / 2))
+
     def stages(self) -> list[Stage]:
         separation = ForceSeparation if self.config.protocol.separation == "force" else DisplacementSeparation
         return [Stretch(), Twist(), separation()]
@@ -360,6 +365,11 @@ class Simulation:
             "R_at_t_M": sep.get("twist_at_t_M", {}).get("R"),
             "t0": sep["t0"], "t_M": sep["t_M"], "T_0": sep["T_0"], "T_M": sep["T_M"],
             "T_M_over_T0": sep["t_M_over_t0"],
+            "rupture_strain": self.config.material.rupture_strain,
+            "broken_bonds": sep.get("broken_bonds", 0),
+            # breaking: the peak ended with broken backbones (t_M is about the rupture
+            # tension); sliding: with every fibre whole
+            "failure_mode": "breaking" if sep.get("broken_bonds", 0) > 0 else "sliding",
             "ln_T_M_over_T0": math.log(sep["t_M_over_t0"]) if sep["t_M_over_t0"] > 0 else float("nan"),
             "eq2_T_M_over_T0": float(model.amplification_eq2(H)),
             "eq6b_T_M_over_T0": float(model.amplification_continuous(H)),

@@ -200,6 +200,10 @@ class Twist(Stage):
             self.lock_time = sim.engine.time
             row["relock"] = True
             return False
+        if sim.config.material.rupture_strain is not None and sim.broken_bonds():
+            raise StageError(f"stage twist: {sim.broken_bonds()} backbone bonds broke before the separation; "
+                             f"material.rupture_strain = {sim.config.material.rupture_strain:g} is too low for "
+                             f"this twist")
         if self.locked and (sim.engine.time - self.lock_time) / sim.beads.transit_time >= p.settle_time:
             return True
         if self.transits(sim) >= 20 * p.twist_time:
@@ -210,7 +214,7 @@ class Twist(Stage):
     def teardown(self, sim):
         tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
         sim.engine.command("unfix stretch_top\nunfix stretch_bottom\nunfix twist_top\nunfix twist_bottom")
-        return {"twist": tw.as_dict(), "steps": sim.engine.step - self.start_step}
+        return {"twist": tw.as_dict(), "broken_bonds": sim.broken_bonds(), "steps": sim.engine.step - self.start_step}
 
 
 def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -347,7 +351,7 @@ class ForceSeparation(Stage):
                "median_slip": float(np.median(slips)), "max_slip": float(slips.max()),
                "median_slip_speed": float(np.median(speed)), "creep_speed": creep,
                "sliding_fraction": float(np.mean(speed > p.sliding_factor * creep)),
-               "kinetic_energy": sim.engine.thermo("ke")}
+               "broken_bonds": sim.broken_bonds(), "kinetic_energy": sim.engine.thermo("ke")}
         self.history.append(row)
         ln_t = math.log(t / t0)
         if row["sliding_fraction"] >= 0.5:
@@ -378,7 +382,7 @@ class ForceSeparation(Stage):
         return {"t0": t0, "t_M": self.t_M, "t_M_over_t0": self.t_M / t0, "T_0": sim.geometry.n_fibres * t0 / 2,
                 "T_M": sim.geometry.n_fibres * self.t_M / 2, "twist_at_t_M": tw.as_dict(),
                 "loading_schedule": sim.config.protocol.loading_schedule, "probes": self.probe_results,
-                "quasi_static_start_ln_t": self.ramp_ln,
+                "quasi_static_start_ln_t": self.ramp_ln, "broken_bonds": sim.broken_bonds(),
                 "steps": self.earlier_steps + sim.engine.step - self.start_step}
 
 
@@ -437,7 +441,8 @@ class DisplacementSeparation(Stage):
         threshold = sim.config.protocol.separation_slip * sim.geometry.length
         row = {"step": e.step, "time": e.time, "displacement": 2 * e.variable("grip_dz"),
                "T": force, "T_over_T0": force / T0, "median_slip": float(np.median(slips)),
-               "slipped_fraction": float(np.mean(slips > threshold)), "kinetic_energy": e.thermo("ke")}
+               "slipped_fraction": float(np.mean(slips > threshold)), "broken_bonds": sim.broken_bonds(),
+               "kinetic_energy": e.thermo("ke")}
         self.history.append(row)
         return row["slipped_fraction"] >= 0.5
 
@@ -446,4 +451,5 @@ class DisplacementSeparation(Stage):
         forces = np.array([h["T"] for h in self.history])
         T_M = float(forces.max())
         return {"t0": sim.beads.stretching_tension, "T_0": T0, "T_M": T_M, "t_M_over_t0": T_M / T0,
+                "broken_bonds": sim.broken_bonds(),
                 "t_M": 2 * T_M / sim.geometry.n_fibres, "steps": sim.engine.step - self.start_step}
