@@ -129,6 +129,7 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         "theta": theta, "theta_spread": twist.twist_spread, "theta_turns": theta / (2 * math.pi),
         "theta_nominal": 2 * math.pi * cfg.protocol.twist_turns, "theta_at_t_M": at_peak.twist_angle,
         "gamma": twist.twist_rate, "H": H, "H_mu_m": float(model.hercules_number(mu_m, theta, R, L)),
+        "failure_mode": result.get("failure_mode", "sliding"), "broken_bonds": result.get("broken_bonds", 0),
         "t0": t0, "t_M": t_M, "T_M_over_T0": ratio, "ln_T_M_over_T0": math.log(ratio),
         "eq2_ln": math.log(model.amplification_eq2(H)), "eq6b_ln": math.log(model.amplification_continuous(H)),
         "steps": sum(result["steps"].values()), "wall_time_s": sum(v or 0 for v in result["wall_time_s"].values()),
