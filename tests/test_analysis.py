@@ -135,12 +135,10 @@ def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipp
     assert "![fig2c_collapse](fig2c_collapse.png)" in report
 
 
-def test_a_run_of_yarnmd_0_1_0_is_labelled_with_the_physics_it_ran(tmp_path):
+def test_a_run_of_yarnmd_0_1_0_is_labelled_with_the_physics_it_ran():
     from yarnmd.analysis import _numerics_used
 
-    old = tmp_path / "old.toml"
-    old.write_text("[yarn]\nn_fibres = 10\n[numerics]\ntimestep = 0.0\n")  # no contact_model, no schedule
+    old = {"yarn": {"n_fibres": 10}, "numerics": {"timestep": 0.0}}  # no contact_model, no schedule
     assert _numerics_used(old) == {"contact_model": "granular", "loading_schedule": "constant"}
-    new = tmp_path / "new.toml"
-    new.write_text('[numerics]\ncontact_model = "hertz/history"\n[protocol]\nloading_schedule = "probe"\n')
+    new = {"numerics": {"contact_model": "hertz/history"}, "protocol": {"loading_schedule": "probe"}}
     assert _numerics_used(new) == {"contact_model": "hertz/history", "loading_schedule": "probe"}

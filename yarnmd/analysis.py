@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from . import model
-from .config import load_config
+from .config import Config, read_toml
 from .measure import measure_twist
 
 #: The paper's collapse coefficient for its simulations, ln(T_M/T_0) = 0.75 H with
@@ -99,7 +99,8 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     for name in ("twist_end.lammpstrj", "separate_end.lammpstrj", "history_separate.csv"):
         if not (folder / name).exists():
             raise SkipRun(f"{name} is missing")
-    cfg = load_config(folder / "config.toml")
+    raw_config = read_toml(folder / "config.toml")
+    cfg = Config.from_dict(raw_config)
     d = cfg.yarn.fibre_diameter
     positions, fibre, brush = read_positions(folder / "twist_end.lammpstrj")
     twist = measure_twist(positions, fibre, d)
@@ -122,7 +123,7 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     cal = (result.get("friction_calibration") or {}).get("mu_m") or {}
     row = {
         "run": str(folder), "yarnmd": result.get("versions", {}).get("yarnmd"),
-        **_numerics_used(folder / "config.toml"),
+        **_numerics_used(raw_config),
         "separation": cfg.protocol.separation, "N": n, "L": L, "R": R, "L_over_R": L / R,
         "L_over_R_nominal": cfg.yarn.yarn_length / cfg.yarn.radius,
         "mu_m": mu_m, "mu_eff_chain": cal.get("effective", float("nan")),
@@ -192,13 +193,11 @@ class TwistLawFit:
 _BEFORE_THE_FIELD = {("numerics", "contact_model"): "granular", ("protocol", "loading_schedule"): "constant"}
 
 
-def _numerics_used(config_file: Path) -> dict:
-    """The contact law and loading schedule a run used; a config written by yarnmd 0.1.0
-    has neither field and ran pair_style granular at a constant loading rate."""
-    import tomllib
-
-    raw = tomllib.loads(config_file.read_text())
-    return {key: raw.get(section, {}).get(key, legacy) for (section, key), legacy in _BEFORE_THE_FIELD.items()}
+def _numerics_used(raw_config: dict) -> dict:
+    """The contact law and loading schedule a run used, from its config.toml as read; a
+    config written by yarnmd 0.1.0 has neither field and ran pair_style granular at a
+    constant loading rate."""
+    return {key: raw_config.get(section, {}).get(key, legacy) for (section, key), legacy in _BEFORE_THE_FIELD.items()}
 
 
 def fit_twist_law(table: pd.DataFrame) -> TwistLawFit:

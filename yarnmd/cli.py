@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 
 from . import __version__, model
 from .errors import YarnmdError
@@ -79,8 +80,6 @@ def add_run(sub) -> None:
 
 
 def run_run(args) -> int:
-    from pathlib import Path
-
     from .build import CONFIG_FILE, build
     from .config import load_config
     from .simulation import is_root, run
@@ -169,7 +168,7 @@ def run_analyze(args) -> int:
         cols = ["N", "mu_m", "L_over_R", "theta_turns", "gamma", "H", "T_M_over_T0", "ln_T_M_over_T0", "eq2_ln",
                 "eq6b_ln"]
         table = a.table.set_index("run")[cols]
-        table.index = [__import__("pathlib").Path(r).name for r in table.index]
+        table.index = [Path(r).name for r in table.index]
         print(table.to_string(float_format=lambda v: f"{v:.4g}"))
     for line in summary_lines(a):
         print(line, file=sys.stderr if args.json else sys.stdout)

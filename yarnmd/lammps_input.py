@@ -70,6 +70,14 @@ def contact_commands(cfg: Config, beads: BeadModel, friction: float | None = Non
     return f"pair_style gran/hertz/history {kn:.10g} {kt:.10g} {g:.10g} {g:.10g} {mu:.10g} 1\npair_coeff * *"
 
 
+def friction_command(cfg: Config, beads: BeadModel, friction: float) -> str:
+    """The one line of the contact law that carries mu, to change friction mid-run: the
+    ``pair_coeff`` of ``granular``, the ``pair_style`` of ``gran/hertz/history`` (issuing
+    the same style again only changes its settings and keeps the contact history)."""
+    style, coeff = contact_commands(cfg, beads, friction).splitlines()
+    return coeff if cfg.numerics.contact_model == "granular" else style
+
+
 def _bond_values(cfg: Config) -> dict:
     """bpm/spring without breaking, or breaking at material.rupture_strain.
 

@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 from .errors import YarnmdError
-from .lammps_input import contact_commands
+from .lammps_input import friction_command
 from .measure import measure_twist
 
 
@@ -77,10 +77,7 @@ class Stage:
 
 def _set_friction(sim, mu: float) -> None:
     """The contact law at Coulomb coefficient mu (contact history is kept)."""
-    # the line of the contact law that carries mu: pair_coeff (granular) or pair_style
-    # (gran/hertz/history, where issuing the same style again only changes its settings)
-    style, coeff = contact_commands(sim.config, sim.beads, mu).splitlines()
-    sim.engine.command(coeff if sim.config.numerics.contact_model == "granular" else style)
+    sim.engine.command(friction_command(sim.config, sim.beads, mu))
     sim.current_friction = mu
 
 
@@ -200,8 +197,9 @@ class Twist(Stage):
             self.lock_time = sim.engine.time
             row["relock"] = True
             return False
-        if sim.config.material.rupture_strain is not None and sim.broken_bonds():
-            raise StageError(f"stage twist: {sim.broken_bonds()} backbone bonds broke before the separation; "
+        broken = sim.broken_bonds() if sim.config.material.rupture_strain is not None else 0
+        if broken:
+            raise StageError(f"stage twist: {broken} backbone bonds broke before the separation; "
                              f"material.rupture_strain = {sim.config.material.rupture_strain:g} is too low for "
                              f"this twist")
         if self.locked and (sim.engine.time - self.lock_time) / sim.beads.transit_time >= p.settle_time:
