@@ -9,7 +9,8 @@ No LAMMPS here. For each run folder:
   again at t_M from ``separate_end.lammpstrj``;
 - t_0 and t_M come from ``history_separate.csv`` (read with pandas): in force mode t_M is
   the applied tension when the brushes separated, in displacement mode T_M is the peak
-  grip force;
+  of the grip force averaged over 2 L/c (:func:`yarnmd.measure.peak_tension`), for a
+  staple yarn the tension across the separation plane;
 - the tension profile along each fibre comes from ``separate_end_bonds.dump`` (see
   :mod:`yarnmd.tension`).
 
@@ -35,7 +36,7 @@ import pandas as pd
 
 from . import model
 from .config import Config, read_toml
-from .measure import measure_twist
+from .measure import measure_twist, peak_tension
 
 #: The paper's collapse coefficient for its simulations, ln(T_M/T_0) = 0.75 H with
 #: mu = 1.13 mu_m, written as alpha in ln(T_M/T_0) = alpha mu_m theta^2 R / L.
@@ -102,28 +103,30 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     raw_config = read_toml(folder / "config.toml")
     cfg = Config.from_dict(raw_config)
     d = cfg.yarn.fibre_diameter
+    staple = cfg.yarn.staple
     positions, fibre, brush = read_positions(folder / "twist_end.lammpstrj")
-    twist = measure_twist(positions, fibre, d)
+    twist = measure_twist(positions, fibre, d, fibre_length=staple)
     at_peak_positions, _, _ = read_positions(folder / "separate_end.lammpstrj")
-    at_peak = measure_twist(at_peak_positions, fibre, d)
+    at_peak = measure_twist(at_peak_positions, fibre, d, fibre_length=staple)
     history = pd.read_csv(folder / "history_separate.csv")
     beads = result["beads"]
     t0 = beads["stretching_tension"]
     n = cfg.yarn.n_fibres
+    T_0 = model.reference_tension(n, t0, staple=staple)
     if cfg.protocol.separation == "force":
         t_M = float(history["t"].iloc[-1])
         ratio = t_M / t0
     else:
-        T_M = float(history["T"].max())
-        ratio = T_M / (n * t0 / 2)
-        t_M = 2 * T_M / n
+        T_M = peak_tension(history["T"])
+        ratio = T_M / T_0
+        t_M = t0 * ratio
     mu_m = cfg.material.friction
     theta, R, L = twist.twist_angle, twist.radius, twist.length
     H = float(model.hercules_number(model.MU_OVER_MU_M_SIMULATION * mu_m, theta, R, L))
     cal = (result.get("friction_calibration") or {}).get("mu_m") or {}
     row = {
         "run": str(folder), "yarnmd": result.get("versions", {}).get("yarnmd"),
-        **_numerics_used(raw_config),
+        "fibres": "staple" if staple else "continuous", **_numerics_used(raw_config),
         "separation": cfg.protocol.separation, "N": n, "L": L, "R": R, "L_over_R": L / R,
         "L_over_R_nominal": cfg.yarn.yarn_length / cfg.yarn.radius,
         "mu_m": mu_m, "mu_eff_chain": cal.get("effective", float("nan")),
@@ -132,10 +135,13 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         "gamma": twist.twist_rate, "H": H, "H_mu_m": float(model.hercules_number(mu_m, theta, R, L)),
         "failure_mode": result.get("failure_mode", "sliding"), "broken_bonds": result.get("broken_bonds", 0),
         "t0": t0, "t_M": t_M, "T_M_over_T0": ratio, "ln_T_M_over_T0": math.log(ratio),
-        "eq2_ln": math.log(model.amplification_eq2(H)), "eq6b_ln": math.log(model.amplification_continuous(H)),
+        # the paper's models: eqs. 2 and 6b for two brushes, eq. 7b for staple fibres
+        "eq2_ln": math.nan if staple else math.log(model.amplification_eq2(H)),
+        "eq6b_ln": math.nan if staple else math.log(model.amplification_continuous(H)),
+        "eq7b_ln": math.log(model.amplification_staple(H)) if staple else math.nan,
         "steps": sum(result["steps"].values()), "wall_time_s": sum(v or 0 for v in result["wall_time_s"].values()),
     }
-    if profiles and (folder / "separate_end_bonds.dump").exists():
+    if profiles and not staple and (folder / "separate_end_bonds.dump").exists():
         from .tension import local_exponents, read_bond_dump, tension_profiles
 
         bonds = read_bond_dump(folder / "separate_end_bonds.dump")
@@ -238,7 +244,9 @@ class Analysis:
                 self.skipped.append((str(folder), str(exc)))
             except (OSError, ValueError, KeyError, IndexError) as exc:
                 self.skipped.append((str(folder), f"unreadable: {type(exc).__name__}: {exc}"))
-        self._fit = fit_twist_law(self.table) if self.rows else None
+        continuous = [r for r in self.rows if r["fibres"] == "continuous"]
+        # eq. 2's twist law is for two brushes of continuous fibres; staple runs compare with eq. 7b
+        self._fit = fit_twist_law(pd.DataFrame(continuous)) if continuous else None
         return self
 
     def _need(self):

@@ -50,6 +50,7 @@ class BeadModel:
     stretch_drag: float       # kg/s, fix viscous coefficient during the stretch
     twist_drag: float         # kg/s, fix viscous coefficient during the twist
     contact_damping: float    # 1/(m s), gamma_n = gamma_t of gran/hertz/history
+    angle_stiffness: float = 0.0  # J, K of angle_style cosine, B / l; 0: no bending stiffness
 
     @classmethod
     def from_config(cls, cfg: Config) -> "BeadModel":
@@ -59,7 +60,9 @@ class BeadModel:
         mass = m.density * area * l
         k = m.young_modulus * area / l
         c = math.sqrt(m.young_modulus / m.density)
-        natural = math.sqrt(mass / k)
+        bending = (m.bending_stiffness or 0.0) / l
+        # the stiffest mode: the axial spring, or the zigzag mode of the bending angles, 16 K / l^2
+        natural = math.sqrt(mass / max(k, 16.0 * bending / l ** 2))
         dt = cfg.numerics.timestep or cfg.numerics.timestep_fraction * natural
         return cls(bead_mass=mass, bead_density=mass / (4.0 / 3.0 * math.pi * a ** 3),
                    bond_stiffness=k, bond_damping=m.bond_damping_ratio * 2.0 * math.sqrt(k * mass / 2.0),
@@ -71,7 +74,8 @@ class BeadModel:
                    twist_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi
                    * math.sqrt(cfg.protocol.prestrain) * c / y.yarn_length,
                    contact_damping=_contact_damping(m.contact_modulus, m.poisson_ratio, m.contact_restitution,
-                                                    mass, y.fibre_diameter))
+                                                    mass, y.fibre_diameter),
+                   angle_stiffness=bending)
 
     def as_dict(self) -> dict:
         return asdict(self)

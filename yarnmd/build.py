@@ -80,7 +80,7 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
     if directory.is_dir() and any(directory.iterdir()) and not force:
         raise YarnmdError(f"build: {str(directory)!r} already exists and is not empty; "
                           "choose another -o DIR or pass --force to replace it")
-    geometry = build_geometry(cfg.yarn)
+    geometry = build_geometry(cfg.yarn, cfg.protocol.twist_turns)
     beads = BeadModel.from_config(cfg)
     parent = directory.absolute().parent
     parent.mkdir(parents=True, exist_ok=True)

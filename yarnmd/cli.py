@@ -109,8 +109,11 @@ def run_run(args) -> int:
     print(f"  measured theta = {r['theta']:.4g} rad = {r['theta_turns']:.3g} turns "
           f"(nominal {r['theta_nominal'] / (2 * math.pi):.3g}, spread {r['theta_spread']:.2g} rad), "
           f"R = {r['R'] * 1e3:.4g} mm, gamma = {r['gamma']:.3g}")
-    print(f"  H = {r['H']:.3g} (mu = 1.13 mu_m; {r['H_mu_m']:.3g} with mu_m): eq. 2 predicts "
-          f"T_M/T_0 = {r['eq2_T_M_over_T0']:.4g}, eq. 6b {r['eq6b_T_M_over_T0']:.4g}")
+    if r.get("fibres") == "staple":
+        predicted = f"eq. 7b predicts T_M/(N t_0) = A(H) = {r['eq7b_T_M_over_T0']:.4g}"
+    else:
+        predicted = f"eq. 2 predicts T_M/T_0 = {r['eq2_T_M_over_T0']:.4g}, eq. 6b {r['eq6b_T_M_over_T0']:.4g}"
+    print(f"  H = {r['H']:.3g} (mu = 1.13 mu_m; {r['H_mu_m']:.3g} with mu_m): {predicted}")
     cal = r.get("friction_calibration")
     if cal:
         print("  bead-chain friction: " + ", ".join(

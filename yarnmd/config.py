@@ -126,11 +126,13 @@ class Yarn(_Section):
     """The bundle: N fibres of diameter d packed at fraction phi into radius R, length L.
 
     R = a sqrt(N / phi) with a = d / 2 (the paper's definition), and L = length, or
-    length_over_radius * R when length is not given.
+    length_over_radius * R when length is not given. L is the length of a fibre: of the
+    whole yarn for continuous fibres, Lf for staple fibres (``fibres = "staple"``, where a
+    yarn of about 3 Lf holds 3 N fibres; see :mod:`yarnmd.geometry`).
     """
 
     _name = "yarn"
-    n_fibres: int = _param(10, "number of fibres N; brushes A and B have N/2 each", "", _even_at_least_two)
+    n_fibres: int = _param(10, "number of fibres N in a cross-section; brushes A and B (or the rising and descending fibres of a staple yarn) have N/2 each", "", _even_at_least_two)
     fibre_diameter: float = _param(1.0e-3, "fibre (and bead) diameter d", "m", _positive)
     packing_fraction: float = _param(0.8, "packing fraction phi = N a^2 / R^2 (the paper uses 0.80)", "",
                                      _between(0.0, 0.9069, hi_open=False))
@@ -139,6 +141,10 @@ class Yarn(_Section):
                                   _positive, kind=float, optional=True)
     bead_spacing: float = _param(2.5e-4, "distance l between bead centres along a fibre", "m", _positive)
     seed: int = _param(1, "seed of the random packing, brush assignment and bead phases", "", _non_negative)
+    fibres: str | None = _param(None, "'continuous' (unset): N fibres of length L in two brushes (the paper's "
+                                "simulations); 'staple': fibres of length Lf = L whose ends are spread uniformly "
+                                "along the yarn, separated across a plane (the paper's fig. 4c, eq. 7b)", "",
+                                _one_of("continuous", "staple"), kind=str, optional=True)
 
     @property
     def fibre_radius(self) -> float:
@@ -149,6 +155,11 @@ class Yarn(_Section):
     def radius(self) -> float:
         """Nominal yarn radius R = a sqrt(N / phi), in m."""
         return self.fibre_radius * math.sqrt(self.n_fibres / self.packing_fraction)
+
+    @property
+    def staple(self) -> bool:
+        """True for a staple yarn (``fibres = "staple"``)."""
+        return self.fibres == "staple"
 
     @property
     def yarn_length(self) -> float:
@@ -175,6 +186,10 @@ class Material(_Section):
     rupture_strain: float | None = _param(None, "fibre strain eps_r at which a backbone bond breaks (the rupture "
                                           "tension is t_r = eps_r E pi a^2); unset: fibres never break", "",
                                           _positive, kind=float, optional=True)
+    bending_stiffness: float | None = _param(None, "bending stiffness B of a fibre (angle_style cosine between "
+                                             "successive bonds, K = B / l); a solid rod has B = E pi d^4 / 64; "
+                                             "unset: no bending stiffness (the paper's simulations)", "N m^2",
+                                             _positive, kind=float, optional=True)
     contact_restitution: float = _param(0.5, "normal coefficient of restitution of a contact (Tsuji damping)",
                                         "", _between(0.0, 1.0, hi_open=False))
 
@@ -274,6 +289,14 @@ class Config:
             raise ConfigError("material.rupture_strain", eps_r,
                               f"must exceed protocol.prestrain = {self.protocol.prestrain:g}, or the fibres break "
                               "under t_0 alone")
+        if self.material.bending_stiffness is not None and eps_r is not None:
+            raise ConfigError("material.bending_stiffness", self.material.bending_stiffness,
+                              "cannot be set together with material.rupture_strain: a broken backbone bond "
+                              "would leave its bending angles acting across the break")
+        if y.staple and self.protocol.separation != "displacement":
+            raise ConfigError("protocol.separation", self.protocol.separation,
+                              "must be 'displacement' for a staple yarn (yarn.fibres = 'staple'): its halves are "
+                              "pulled apart across a plane by grips")
         if y.yarn_length < 2 * y.bead_spacing:
             raise ConfigError("yarn.length", y.yarn_length, "must hold at least three beads (>= 2 bead_spacing)")
 

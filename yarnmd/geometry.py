@@ -11,6 +11,23 @@ Knows nothing of LAMMPS. A :class:`YarnGeometry` holds, in SI units (m):
 - the end beads: ``bottom_ends`` and ``top_ends`` (N,), indices of the first and last
   bead of each fibre.
 
+Two kinds of yarn (``yarn.fibres``):
+
+- ``continuous`` (the paper's simulations, fig. 2): N fibres spanning the whole length L,
+  in two interleaved brushes;
+- ``staple`` (the paper's fig. 4c and eq. 7): fibres of length Lf = L. Each of the N
+  places of the cross-section (a *lane*) holds three fibres end to end, one bead
+  diameter apart: a *crossing* fibre, whose centre lies at a height c uniform in
+  [-Lf/2, Lf/2] (stratified: one per N-th of the interval, in random order), so that
+  it crosses the plane z = 0 and its ends lie at distances uniform in [0, Lf/2] from
+  that plane on one side; and one filler fibre below and one above, so that every
+  cross-section with |z| <= Lf holds N fibres. The yarn separates across z = 0: the
+  upper half (``brush`` 1) is the crossing fibres with c > 0 (they rise) and the upper
+  fillers, the lower half (``brush`` 0) the crossing fibres with c < 0 (they descend)
+  and the lower fillers. ``crossing`` marks the crossing fibres; the cross-section
+  ``centres`` are per lane (at z = 0), and ``lane`` gives each fibre's lane. A staple
+  yarn is built twisted: each lane is a helix (see :func:`build_geometry`).
+
 The realised yarn radius is the radius of the uniform disc with the same second moment
 as the fibre centres, R = sqrt(2 <r^2>), and the realised packing fraction is
 phi = N a^2 / R^2; :func:`yarn_radius` measures it the same way from any positions.
@@ -109,10 +126,32 @@ class YarnGeometry:
     bead_spacing: float
     length: float
     nominal_radius: float
+    kind: str = "continuous"
+    crossing: np.ndarray | None = None
+    lane: np.ndarray | None = None
+
+    def __post_init__(self):
+        n = len(self.bottom_ends)
+        if self.crossing is None:
+            object.__setattr__(self, "crossing", np.ones(n, dtype=bool))
+        if self.lane is None:
+            object.__setattr__(self, "lane", np.arange(n))
 
     @property
     def n_fibres(self) -> int:
-        return len(self.centres)
+        """Number of fibres (for a staple yarn, all of them: 3 per lane)."""
+        return len(self.bottom_ends)
+
+    @property
+    def n_crossing(self) -> int:
+        """Fibres in a cross-section, N: those crossing the separation plane of a staple yarn."""
+        return int(np.sum(self.crossing))
+
+    @property
+    def extent(self) -> float:
+        """The yarn's extent along z, in m (the fibre length L for continuous fibres)."""
+        z = self.positions[:, 2]
+        return float(z.max() - z.min())
 
     @property
     def n_beads(self) -> int:
@@ -125,8 +164,8 @@ class YarnGeometry:
 
     @property
     def packing_fraction(self) -> float:
-        """Realised packing fraction N a^2 / R^2 with the realised R."""
-        return self.n_fibres * (self.fibre_diameter / 2) ** 2 / self.radius ** 2
+        """Realised packing fraction N a^2 / R^2 with the realised R (N fibres in a section)."""
+        return len(self.centres) * (self.fibre_diameter / 2) ** 2 / self.radius ** 2
 
     @property
     def bonds(self) -> np.ndarray:
@@ -134,20 +173,36 @@ class YarnGeometry:
         i = np.arange(self.n_beads - 1)
         return np.stack([i, i + 1], axis=1)[self.fibre[:-1] == self.fibre[1:]]
 
+    @property
+    def angles(self) -> np.ndarray:
+        """(n_angles, 3) bead indices of each pair of successive bonds in a fibre (for bending)."""
+        i = np.arange(self.n_beads - 2)
+        return np.stack([i, i + 1, i + 2], axis=1)[self.fibre[:-2] == self.fibre[2:]]
+
     def summary(self) -> dict:
         """Numbers a user wants to see after a build."""
-        return {"n_fibres": self.n_fibres, "n_beads": self.n_beads,
+        return {"fibres": self.kind, "n_fibres": self.n_fibres, "fibres_per_section": len(self.centres),
+                "n_beads": self.n_beads,
                 "beads_per_fibre": self.n_beads // self.n_fibres,
                 "nominal_radius_m": self.nominal_radius, "radius_m": self.radius,
                 "packing_fraction": self.packing_fraction, "length_m": self.length,
-                "length_over_radius": self.length / self.radius}
+                "length_over_radius": self.length / self.radius, "extent_m": self.extent}
 
 
-def build_geometry(yarn: Yarn) -> YarnGeometry:
-    """Make the yarn described by the ``[yarn]`` config section; reproducible from its seed."""
+def build_geometry(yarn: Yarn, twist_turns: float = 0.0) -> YarnGeometry:
+    """Make the yarn described by the ``[yarn]`` config section; reproducible from its seed.
+
+    Continuous fibres are built straight (the twist stage twists them). A staple yarn is
+    built already twisted by ``twist_turns`` per fibre length (``protocol.twist_turns``):
+    end forces cannot twist it, since a couple on a staple fibre's ends tilts the fibre
+    about its own centre, and fibres centred at different heights would turn their part
+    of the cross-section by different angles, through each other.
+    """
     rng = np.random.default_rng(yarn.seed)
     n, a, l, length = yarn.n_fibres, yarn.fibre_radius, yarn.bead_spacing, yarn.yarn_length
     centres = pack_fibres(n, a, yarn.radius, rng)
+    if yarn.fibres == "staple":
+        return _staple_geometry(yarn, centres, rng, twist_turns)
     brush = rng.permutation(np.repeat([0, 1], n // 2))
     beads_per_fibre = int(math.floor(length / l + 1e-9)) + 1
     phase = rng.random(n) * l
@@ -161,3 +216,38 @@ def build_geometry(yarn: Yarn) -> YarnGeometry:
                         fibre=np.repeat(np.arange(n), beads_per_fibre), bottom_ends=first,
                         top_ends=first + beads_per_fibre - 1, fibre_diameter=yarn.fibre_diameter,
                         bead_spacing=l, length=(beads_per_fibre - 1) * l, nominal_radius=yarn.radius)
+
+
+#: A staple yarn's lane holds a lower filler, a crossing fibre and an upper filler.
+STAPLE_FIBRES_PER_LANE = 3
+
+
+def _staple_geometry(yarn: Yarn, centres: np.ndarray, rng: np.random.Generator, twist_turns: float) -> YarnGeometry:
+    """Three fibres of length Lf per lane, the middle one crossing z = 0 (module docstring);
+    each lane a helix turning by 2 pi twist_turns per fibre length."""
+    n, l, d = yarn.n_fibres, yarn.bead_spacing, yarn.fibre_diameter
+    m = int(math.floor(yarn.yarn_length / l + 1e-9)) + 1
+    lf = (m - 1) * l
+    # crossing-fibre centres: one in each N-th of [-Lf/2, Lf/2], uniform inside it, lanes at random
+    c = -lf / 2 + lf * (rng.permutation(n) + rng.random(n)) / n
+    rising = c > 0
+    if rising.sum() != n // 2:  # cannot happen with the strata symmetric about 0; kept as a guard
+        raise GeometryError(f"staple yarn: {rising.sum()} of {n} crossing fibres rise; need N/2")
+    step = lf + d  # from one fibre's start to the next in a lane: fibre length plus one bead diameter
+    starts = (c - lf / 2)[:, None] + step * np.array([-1, 0, 1])[None, :]  # (lanes, 3): lower, crossing, upper
+    z = starts[..., None] + l * np.arange(m)  # (lanes, 3, m)
+    positions = np.empty((n, STAPLE_FIBRES_PER_LANE, m, 3))
+    turn = 2 * math.pi * twist_turns * z / lf  # azimuth turned at height z
+    cos, sin = np.cos(turn), np.sin(turn)
+    positions[..., 0] = centres[:, 0, None, None] * cos - centres[:, 1, None, None] * sin
+    positions[..., 1] = centres[:, 0, None, None] * sin + centres[:, 1, None, None] * cos
+    positions[..., 2] = z
+    brush = np.stack([np.zeros(n, int), rising.astype(int), np.ones(n, int)], axis=1)
+    crossing = np.stack([np.zeros(n, bool), np.ones(n, bool), np.zeros(n, bool)], axis=1)
+    lane = np.repeat(np.arange(n), STAPLE_FIBRES_PER_LANE)
+    n_fibres = n * STAPLE_FIBRES_PER_LANE
+    first = np.arange(n_fibres) * m
+    return YarnGeometry(centres=centres, brush=brush.reshape(-1), positions=positions.reshape(-1, 3),
+                        fibre=np.repeat(np.arange(n_fibres), m), bottom_ends=first, top_ends=first + m - 1,
+                        fibre_diameter=d, bead_spacing=l, length=lf, nominal_radius=yarn.radius,
+                        kind="staple", crossing=crossing.reshape(-1), lane=lane)

@@ -93,6 +93,16 @@ def _bond_values(cfg: Config) -> dict:
             "special_lj": "1 1 1", "bond_note": f"it breaks at the strain {eps_r:.10g} (material.rupture_strain)"}
 
 
+def _bending_values(beads: BeadModel) -> dict:
+    """No bending stiffness, or angle_style cosine, E = K (1 + cos phi) per pair of successive
+    bonds: for a small bend delta, K delta^2 / 2 = B delta^2 / (2 l) with K = B / l."""
+    if beads.angle_stiffness <= 0:
+        return {"atom_style": "bpm/sphere", "angle_commands": "# No bending stiffness (material.bending_stiffness unset)."}
+    return {"atom_style": "hybrid bpm/sphere angle",
+            "angle_commands": "# Bending stiffness B = K l (material.bending_stiffness): E = K (1 + cos phi)\n"
+                              f"angle_style     cosine\nangle_coeff     1 {beads.angle_stiffness:.10g}"}
+
+
 def _id_list(indices) -> str:
     return " ".join(str(int(i) + 1) for i in indices)
 
@@ -107,7 +117,7 @@ def _values(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: st
         "integrator": integrator, "bead_rotation_note": note,
         "contact_model": cfg.numerics.contact_model,
         "contact_commands": contact_commands(cfg, beads),
-        **_bond_values(cfg),
+        **_bond_values(cfg), **_bending_values(beads),
         "bond_stiffness": f"{beads.bond_stiffness:.10g}",
         "bond_damping": f"{beads.bond_damping:.10g}",
         "neighbor_skin": f"{beads.neighbor_skin:.10g}",

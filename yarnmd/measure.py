@@ -10,6 +10,10 @@ twist: it measures theta from where the beads are.
   no usable azimuth and are left out of the twist (they are reported as NaN).
 - The yarn radius is R = sqrt(2 <r^2>) over all beads, the radius of the uniform disc
   with the same second moment (as in :mod:`yarnmd.geometry`).
+- The length L in gamma = R theta / L and H = mu theta^2 R / L is the yarn's extent
+  along z, or, for a staple yarn (``fibre_length=True``), the median span of a fibre:
+  theta is then the twist over one fibre length and gamma = R / p with p the reduced
+  pitch, so H = mu theta^2 R / Lf = mu R Lf / p^2 (after eq. 7b).
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ class TwistMeasurement:
     fibre_twist: np.ndarray   # (N,) theta_i per fibre, NaN where undefined
     fibre_radius: np.ndarray  # (N,) mean distance of each fibre from the axis
     radius: float             # R = sqrt(2 <r^2>) over all beads
-    length: float             # L, the yarn's extent along z
+    length: float             # L: the yarn's extent along z, or a staple fibre's span
 
     @property
     def twist_angle(self) -> float:
@@ -57,11 +61,13 @@ class TwistMeasurement:
                 "theta_per_fibre": [None if np.isnan(t) else float(t) for t in self.fibre_twist]}
 
 
-def measure_twist(positions: np.ndarray, fibre: np.ndarray, fibre_diameter: float) -> TwistMeasurement:
+def measure_twist(positions: np.ndarray, fibre: np.ndarray, fibre_diameter: float,
+                  fibre_length: bool = False) -> TwistMeasurement:
     """Measure the twist of a yarn.
 
     positions: (M, 3) bead positions in m, each fibre's beads in chain order;
-    fibre: (M,) fibre index 0..N-1 of each bead.
+    fibre: (M,) fibre index 0..N-1 of each bead;
+    fibre_length: L is the median span of a fibre (staple yarns), not the yarn's extent.
     """
     positions = np.asarray(positions, dtype=float)
     fibre = np.asarray(fibre)
@@ -71,16 +77,34 @@ def measure_twist(positions: np.ndarray, fibre: np.ndarray, fibre_diameter: floa
     n = int(fibre.max()) + 1
     twist = np.full(n, np.nan)
     mean_r = np.zeros(n)
+    span = np.zeros(n)
     for i in range(n):
         sel = fibre == i
         z = positions[sel, 2]
         mean_r[i] = r[sel].mean()
+        span[i] = z.max() - z.min()
         if mean_r[i] < 0.25 * fibre_diameter or len(z) < 3:
             continue
         phi = np.unwrap(np.arctan2(xy[sel, 1], xy[sel, 0]))
         slope = np.polyfit(z, phi, 1)[0]
         twist[i] = slope * (z.max() - z.min())
     z_all = positions[:, 2]
+    length = float(np.median(span)) if fibre_length else float(z_all.max() - z_all.min())
     return TwistMeasurement(fibre_twist=twist, fibre_radius=mean_r,
-                            radius=float(np.sqrt(2.0 * np.mean(r ** 2))),
-                            length=float(z_all.max() - z_all.min()))
+                            radius=float(np.sqrt(2.0 * np.mean(r ** 2))), length=length)
+
+
+#: Displacement mode: T_M is the peak of the grip force averaged over this many chunks
+#: (2 transit times at the default chunk of L/2c). One chunk's average still rings with the
+#: elastic waves, +-3 % on an untwisted yarn, and the peak of a ringing curve is biased up.
+PEAK_WINDOW_CHUNKS = 4
+
+
+def peak_tension(tension) -> float:
+    """T_M from the per-chunk tensions T of a displacement-mode run: the largest running
+    mean over PEAK_WINDOW_CHUNKS chunks (the largest value when the run is shorter)."""
+    t = np.asarray(tension, dtype=float)
+    if len(t) < PEAK_WINDOW_CHUNKS:
+        return float(t.max())
+    window = np.ones(PEAK_WINDOW_CHUNKS) / PEAK_WINDOW_CHUNKS
+    return float(np.convolve(t, window, mode="valid").max())

@@ -32,6 +32,12 @@ def hercules_number_staple(friction, radius, fibre_length, reduced_pitch):
     return friction * radius * fibre_length / np.asarray(reduced_pitch) ** 2
 
 
+def reference_tension(fibres_per_section, t0, staple=False):
+    """The tension T_0 that T_M is measured against: N t_0 / 2 for two brushes (one brush's
+    fibres pulled at t_0; eq. 6b), N t_0 for a staple yarn (all N fibres of a section; eq. 7b)."""
+    return fibres_per_section * t0 * (1.0 if staple else 0.5)
+
+
 def amplification_eq2(hercules, slope=EQ2_SLOPE):
     """T_M / T_0 = exp(0.75 H), the fitted collapse of all data (eq. 2)."""
     return np.exp(slope * np.asarray(hercules))

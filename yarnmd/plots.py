@@ -122,6 +122,19 @@ def plot_collapse(table, fit=None, ax=None):
     return ax
 
 
+def plot_staple(table, ax=None):
+    """ln(T_M / N t_0) of staple yarns against H = mu R Lf / p^2, with eq. 7b's ln A(H)."""
+    ax = _axes(ax)
+    for label, rows, m in _groups(table):
+        ax.plot(rows["H"], rows["ln_T_M_over_T0"], m, label=label)
+    h = np.linspace(0, max(1.0, float(table["H"].max()) * 1.1), 200)
+    ax.plot(h, np.log(model.amplification_staple(h)), "k-", lw=1, label="eq. 7b: $A(\\mathcal{H})$")
+    ax.set_xlabel("$\\mathcal{H} = \\mu R \\mathcal{L}/p^2$, $\\mu = 1.13\\,\\mu_m$")
+    ax.set_ylabel("$\\ln(T_M/N t_0)$")
+    _legend(ax)
+    return ax
+
+
 def plot_yarn(positions, brush, ax=None):
     """Side view of a twisted yarn, beads coloured by brush (fig. 2g; note the scales)."""
     ax = _axes(ax, size=(3.4, 1.4))
@@ -169,14 +182,18 @@ def analysis_figures(analysis, out: Path) -> list[Path]:
     """Every figure of an analysis into ``out``; returns the PNG paths."""
     import pandas as pd
 
-    table = analysis.table
     made = []
     made += save(plot_histories(analysis.rows), out / "fig1d_histories")[:1]
-    made += save(plot_peak_against_twist(table), out / "fig1e_peak_vs_twist")[:1]
-    made += save(plot_against_gamma_squared(table), out / "fig2a_ln_vs_gamma2")[:1]
-    if table["L_over_R_nominal"].round(6).nunique() > 1:  # runs built at different L/R
-        made += save(plot_against_length(table), out / "fig2b_ln_vs_L_over_R")[:1]
-    made += save(plot_collapse(table, analysis.fit), out / "fig2c_collapse")[:1]
+    made += save(plot_peak_against_twist(analysis.table), out / "fig1e_peak_vs_twist")[:1]
+    table = analysis.table[analysis.table["fibres"] == "continuous"]
+    if len(table):
+        made += save(plot_against_gamma_squared(table), out / "fig2a_ln_vs_gamma2")[:1]
+        if table["L_over_R_nominal"].round(6).nunique() > 1:  # runs built at different L/R
+            made += save(plot_against_length(table), out / "fig2b_ln_vs_L_over_R")[:1]
+        made += save(plot_collapse(table, analysis.fit), out / "fig2c_collapse")[:1]
+    staple = analysis.table[analysis.table["fibres"] == "staple"]
+    if len(staple):
+        made += save(plot_staple(staple), out / "eq7b_staple")[:1]
     most = max(analysis.rows, key=lambda r: abs(r["theta"]))
     made += save(plot_yarn(*most["_positions"]), out / "fig2g_yarn")[:1]
     exps = [r["_exponents"].assign(run=r["run"], mu_m=r["mu_m"]) for r in analysis.rows

@@ -10,11 +10,13 @@ COLUMNS = [("run", "run", "{}"), ("N", "N", "{}"), ("mu_m", "mu_m", "{:g}"), ("L
            ("theta_turns", "theta (turns)", "{:.3g}"), ("theta_spread", "spread (rad)", "{:.2g}"),
            ("gamma", "gamma", "{:.3g}"), ("H", "H", "{:.3g}"), ("T_M_over_T0", "T_M/T_0", "{:.4g}"),
            ("ln_T_M_over_T0", "ln", "{:.3f}"), ("eq2_ln", "eq. 2 ln", "{:.3f}"), ("eq6b_ln", "eq. 6b ln", "{:.3f}"),
+           ("eq7b_ln", "eq. 7b ln", "{:.3f}"),
            ("mu_eq5", "mu (eq. 5)", "{:.3g}")]
 
 
 def markdown_table(table) -> str:
-    cols = [c for c in COLUMNS if c[0] in table.columns]
+    # a column no run has a value in (eq. 7b for brushes, eqs. 2 and 6b for staple yarns) is left out
+    cols = [c for c in COLUMNS if c[0] in table.columns and table[c[0]].notna().any()]
     lines = ["| " + " | ".join(c[1] for c in cols) + " |", "|" + "---|" * len(cols)]
     for _, row in table.iterrows():
         cells = []
@@ -33,6 +35,11 @@ def summary_lines(analysis) -> list[str]:
         lines.append(f"verdict: {fit.verdict}")
         lines.append(f"residuals of ln(T_M/T_0): rms {fit.rms_eq2:.3f} against eq. 2, "
                      f"{fit.rms_eq6b:.3f} against eq. 6b")
+    staple = analysis.table[analysis.table["fibres"] == "staple"] if analysis.rows else []
+    if len(staple):
+        residual = staple["ln_T_M_over_T0"] - staple["eq7b_ln"]
+        lines.append(f"staple yarns ({len(staple)} runs): ln(T_M / N t_0) - ln A(H) of eq. 7b: rms "
+                     f"{float((residual ** 2).mean() ** 0.5):.3f}, from {residual.min():+.3f} to {residual.max():+.3f}")
     for run, why in analysis.skipped:
         lines.append(f"skipped {run}: {why}")
     return lines
@@ -41,12 +48,15 @@ def summary_lines(analysis) -> list[str]:
 def write_report(analysis, out: Path, figures: list[Path]) -> Path:
     parts = ["# yarnmd analysis", ""]
     parts += [f"- {line}" for line in summary_lines(analysis)] + [""]
+    fit = analysis.fit
     if analysis.rows:
         parts += ["## Runs", "", markdown_table(analysis.table), "",
                   "theta is measured from the bead positions after the twist (median over fibres; spread: half "
                   "the interquartile range); H = mu theta^2 R / L with mu = 1.13 mu_m; mu (eq. 5) is the median "
-                  "over fibres of |d ln t / dz| / (r / p^2) from the bond tensions at t_M.", ""]
-        fit = analysis.fit
+                  "over fibres of |d ln t / dz| / (r / p^2) from the bond tensions at t_M. For a staple yarn, L is "
+                  "the fibre length Lf (so H = mu R Lf / p^2), theta the twist over one fibre length and "
+                  "T_0 = N t_0 (eq. 7b).", ""]
+    if fit is not None:
         parts += ["## Fit", "",
                   f"ln(T_M/T_0) = alpha mu_m theta^2 R / L through the origin over {fit.n_runs} runs "
                   f"({fit.n_twisted} twisted): alpha = {fit.alpha:.4f} +- {fit.stderr:.4f} (standard error), "

@@ -158,7 +158,7 @@ class Simulation:
                 raise RunFolderError(f"run: {str(directory)!r} is not a build folder (no {name}); "
                                      "make one with yarnmd build, or pass a config file")
         self.config: Config = load_config(self.directory / CONFIG_FILE)
-        self.geometry = build_geometry(self.config.yarn)
+        self.geometry = build_geometry(self.config.yarn, self.config.protocol.twist_turns)
         self.beads = BeadModel.from_config(self.config)
         self.beads_per_fibre = self.geometry.n_beads // self.geometry.n_fibres
         self.integrator = INTEGRATORS[self.config.numerics.bead_rotation][0]
@@ -357,7 +357,7 @@ class Simulation:
         H = float(model.hercules_number(model.MU_OVER_MU_M_SIMULATION * mu_m, theta, R, L))
         result.update({
             "status": "done",
-            "N": self.geometry.n_fibres, "L": L, "R": R, "mu_m": mu_m,
+            "fibres": self.geometry.kind, "N": self.geometry.n_crossing, "L": L, "R": R, "mu_m": mu_m,
             "theta": theta, "theta_spread": tw["theta_spread"], "theta_turns": theta / (2 * math.pi),
             "theta_nominal": 2 * math.pi * self.config.protocol.twist_turns,
             "gamma": tw["gamma"], "H_mu_m": H_mu_m, "H": H,
@@ -371,14 +371,20 @@ class Simulation:
             # tension); sliding: with every fibre whole
             "failure_mode": "breaking" if sep.get("broken_bonds", 0) > 0 else "sliding",
             "ln_T_M_over_T0": math.log(sep["t_M_over_t0"]) if sep["t_M_over_t0"] > 0 else float("nan"),
-            "eq2_T_M_over_T0": float(model.amplification_eq2(H)),
-            "eq6b_T_M_over_T0": float(model.amplification_continuous(H)),
+            **self._model_predictions(H),
             "steps": {name: s["steps"] for name, s in stages.items()},
             "wall_time_s": {name: s.get("wall_time_s") for name, s in stages.items()},
         })
         if is_root():
             atomic_write_json(self.directory / RESULT_FILE, result)
         return result
+
+    def _model_predictions(self, H: float) -> dict:
+        """The paper's T_M / T_0 at this H: eqs. 2 and 6b for two brushes, eq. 7b (A(H)) for staple fibres."""
+        if self.geometry.kind == "staple":
+            return {"eq7b_T_M_over_T0": float(model.amplification_staple(H))}
+        return {"eq2_T_M_over_T0": float(model.amplification_eq2(H)),
+                "eq6b_T_M_over_T0": float(model.amplification_continuous(H))}
 
 
 LOCK_HELD = "YARNMD_LOCK_HELD"

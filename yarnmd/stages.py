@@ -13,7 +13,10 @@
      the bottom ends of brush A and the top ends of brush B grows exponentially,
      t = t_0 exp(rate * time / (L/c)), until the brushes separate; or
    - :class:`DisplacementSeparation` (the paper's experiments): those ends become grips
-     moving apart at constant speed; the grip force is recorded and T_M is its peak.
+     moving apart at constant speed; the grip force is recorded and T_M is its peak
+     (averaged over 2 L/c). A staple yarn (``yarn.fibres = "staple"``) separates this
+     way across the plane z = 0: the grips are the bottom ends of its lower half and the
+     top ends of its upper half, and T is the tension across the plane.
 
 **Separation, defined on the fibres.** The slip of a fibre is the displacement of its
 centre of mass along its pulling direction, relative to the centre of mass of the other
@@ -35,9 +38,10 @@ import math
 
 import numpy as np
 
+from . import model
 from .errors import YarnmdError
 from .lammps_input import friction_command
-from .measure import measure_twist
+from .measure import measure_twist, peak_tension
 
 
 #: Displacement mode: the grips reach their speed over this many transit times L/c.
@@ -101,8 +105,9 @@ def _set_axis(sim) -> None:
     sim.engine.command(f"variable yarn_xc equal {xc:.17g}\nvariable yarn_yc equal {yc:.17g}")
 
 
-def _twist_fixes(sim) -> None:
-    """Orthoradial end forces s = t_0 r theta / L, +e_phi on top ends, -e_phi on bottom ends."""
+def _twist_fixes(sim, top: str = "top_ends", bottom: str = "bottom_ends") -> None:
+    """Orthoradial end forces s = t_0 r theta / L, +e_phi on the ``top`` ends, -e_phi on
+    the ``bottom`` ends (L: the fibre length)."""
     cfg = sim.config
     theta = 2 * math.pi * cfg.protocol.twist_turns
     k = sim.beads.stretching_tension * theta / sim.geometry.length  # N per m of radius
@@ -112,9 +117,21 @@ def _twist_fixes(sim) -> None:
         variable twist_fy atom {k:.10g}*(x-v_yarn_xc)
         variable untwist_fx atom {k:.10g}*(y-v_yarn_yc)
         variable untwist_fy atom {-k:.10g}*(x-v_yarn_xc)
-        fix twist_top top_ends addforce v_twist_fx v_twist_fy 0
-        fix twist_bottom bottom_ends addforce v_untwist_fx v_untwist_fy 0
+        fix twist_top {top} addforce v_twist_fx v_twist_fy 0
+        fix twist_bottom {bottom} addforce v_untwist_fx v_untwist_fy 0
     """)
+
+
+def _measure(sim):
+    """The twist of the yarn now (for a staple yarn, over one fibre length)."""
+    g = sim.geometry
+    return measure_twist(sim.positions(), g.fibre, g.fibre_diameter, fibre_length=g.kind == "staple")
+
+
+def _contour(positions: np.ndarray, beads_per_fibre: int) -> np.ndarray:
+    """Length along the chain of each fibre (all fibres have the same number of beads)."""
+    chains = positions.reshape(-1, beads_per_fibre, 3)
+    return np.sum(np.linalg.norm(np.diff(chains, axis=1), axis=2), axis=1)
 
 
 class Stretch(Stage):
@@ -125,11 +142,20 @@ class Stretch(Stage):
     def setup(self, sim):
         super().setup(sim)
         _tension_fixes(sim)
+        if sim.geometry.kind == "staple" and sim.config.protocol.twist_turns > 0:
+            # A staple yarn is built twisted: the end forces s hold it from the start, and it
+            # is stretched without friction, since twisted fibres hold tension by friction
+            # (even at 0.05, the mean fibre strain stayed at 0.85 prestrain, creeping).
+            _twist_fixes(sim)
+            _set_friction(sim, 0.0)
         sim.engine.command(f"fix calm all viscous {sim.beads.stretch_drag:.10g}")
 
     def _strain(self, sim):
-        z = sim.positions()[:, 2]
         g = sim.geometry
+        if g.kind == "staple":  # helical fibres: along the chain, against the contour as built
+            return float(np.mean(_contour(sim.positions(), sim.beads_per_fibre) /
+                                 _contour(g.positions, sim.beads_per_fibre) - 1.0))
+        z = sim.positions()[:, 2]
         span = z[g.top_ends] - z[g.bottom_ends]
         rest = (sim.beads_per_fibre - 1) * g.bead_spacing
         return float(np.mean(span / rest - 1.0))
@@ -144,8 +170,14 @@ class Stretch(Stage):
         self.history.append({"step": sim.engine.step, "time": sim.engine.time, "strain": strain,
                              "kinetic_energy": sim.engine.thermo("ke")})
         p = sim.config.protocol
-        settled = len(self.history) >= 3 and all(
-            abs(h["strain"] / p.prestrain - 1.0) < 0.02 for h in self.history[-3:])
+        last = [h["strain"] / p.prestrain for h in self.history[-3:]]
+        if sim.geometry.kind == "staple" and p.twist_turns > 0:
+            # A twisted staple yarn creeps towards the prestrain as it compacts, slowly under
+            # the stretch drag (0.66 to 0.86 prestrain in 50 L/c, N = 10, Lf/R = 20, 1 turn):
+            # it stretches for stretch_time and settles in the twist stage, at 30x less drag.
+            settled = True
+        else:
+            settled = len(last) == 3 and all(abs(x - 1.0) < 0.02 for x in last)
         if self.transits(sim) >= p.stretch_time and settled:
             return True
         if self.transits(sim) >= 10 * p.stretch_time:
@@ -155,6 +187,8 @@ class Stretch(Stage):
 
     def teardown(self, sim):
         sim.engine.command("unfix calm\nunfix stretch_top\nunfix stretch_bottom")
+        if sim.geometry.kind == "staple" and sim.config.protocol.twist_turns > 0:
+            sim.engine.command("unfix twist_top\nunfix twist_bottom")
         return {"strain": self.history[-1]["strain"], "steps": sim.engine.step - self.start_step}
 
 
@@ -179,7 +213,7 @@ class Twist(Stage):
     def advance(self, sim):
         sim.engine.run(sim.chunk_steps, setup=not self.history or self.history[-1].get("relock", False))
         _set_axis(sim)
-        tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
+        tw = _measure(sim)
         row = {"step": sim.engine.step, "time": sim.engine.time, "theta": tw.twist_angle,
                "theta_spread": tw.twist_spread, "R": tw.radius, "friction": sim.current_friction,
                "kinetic_energy": sim.engine.thermo("ke")}
@@ -210,9 +244,13 @@ class Twist(Stage):
         return False
 
     def teardown(self, sim):
-        tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
+        tw = _measure(sim)
         sim.engine.command("unfix stretch_top\nunfix stretch_bottom\nunfix twist_top\nunfix twist_bottom")
-        return {"twist": tw.as_dict(), "broken_bonds": sim.broken_bonds(), "steps": sim.engine.step - self.start_step}
+        g = sim.geometry
+        strain = float(np.mean(_contour(sim.positions(), sim.beads_per_fibre) /
+                               _contour(g.positions, sim.beads_per_fibre) - 1.0)) if g.kind == "staple" else None
+        return {"twist": tw.as_dict(), "broken_bonds": sim.broken_bonds(), "steps": sim.engine.step - self.start_step,
+                **({"strain": strain} if strain is not None else {})}
 
 
 def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -373,7 +411,7 @@ class ForceSeparation(Stage):
 
     def teardown(self, sim):
         t0 = sim.beads.stretching_tension
-        tw = measure_twist(sim.positions(), sim.geometry.fibre, sim.geometry.fibre_diameter)
+        tw = _measure(sim)
         for snap in self.snapshots:
             if sim.engine.is_root:
                 snap["path"].unlink(missing_ok=True)
@@ -398,6 +436,9 @@ class DisplacementSeparation(Stage):
         tr = GRIP_START_TRANSITS * sim.beads.transit_time
         # The grips hold their x, y (and so the twist) and start smoothly: their speed
         # rises as v (1 - exp(-time / tr)), so the start sends no shock down the yarn.
+        if sim.geometry.kind == "staple" and p.twist_turns > 0:
+            # a staple fibre's inner ends keep the orthoradial force s, as in the force protocol
+            _twist_fixes(sim, top="top_A", bottom="bottom_B")
         sim.engine.command(f"""
             fix stretch_top top_A addforce 0 0 {t0:.10g}
             fix stretch_bottom bottom_B addforce 0 0 {-t0:.10g}
@@ -429,25 +470,47 @@ class DisplacementSeparation(Stage):
 
     def advance(self, sim):
         sim.engine.run(sim.chunk_steps, setup=not self.history)
+        if sim.geometry.kind == "staple" and sim.config.protocol.twist_turns > 0:
+            _set_axis(sim)
         e = sim.engine
         # The yarn pulls the grips back: up on brush A's bottom grip, down on brush B's top
         # grip. T is the mean of the two (they agree in a quasi-static pull), each averaged
         # over the last chunk, since the instantaneous grip force rings with the waves.
-        force = 0.5 * (e.lmp.extract_fix("grip_force", 0, 1, 0) - e.lmp.extract_fix("grip_force", 0, 1, 1))
-        T0 = sim.geometry.n_fibres * sim.beads.stretching_tension / 2
-        slips = fibre_slips(sim, self.z0, sim.positions()[:, 2])
-        threshold = sim.config.protocol.separation_slip * sim.geometry.length
+        grip = 0.5 * (e.lmp.extract_fix("grip_force", 0, 1, 0) - e.lmp.extract_fix("grip_force", 0, 1, 1))
+        force = self.tension(sim, grip)
+        T0 = self.reference_tension(sim)
+        g = sim.geometry
+        slips = fibre_slips(sim, self.z0, sim.positions()[:, 2])[g.crossing]
+        threshold = sim.config.protocol.separation_slip * g.length
         row = {"step": e.step, "time": e.time, "displacement": 2 * e.variable("grip_dz"),
-               "T": force, "T_over_T0": force / T0, "median_slip": float(np.median(slips)),
+               "T": force, "T_over_T0": force / T0, "grip_force": grip, "median_slip": float(np.median(slips)),
                "slipped_fraction": float(np.mean(slips > threshold)), "broken_bonds": sim.broken_bonds(),
                "kinetic_energy": e.thermo("ke")}
         self.history.append(row)
         return row["slipped_fraction"] >= 0.5
 
+    @staticmethod
+    def tension(sim, grip_force: float) -> float:
+        """T, the tension across the yarn from the grip force.
+
+        Two brushes: T is the grip force. A staple yarn: T is the tension across the plane
+        z = 0, the sum of the N crossing fibres' tensions there (eq. 7a). Cut the yarn at
+        z = 0: the lower part is held by the grip force and by the t_0 on its free ends,
+        N lower fillers' tops pulling up and N/2 rising fibres' bottoms pulling down, so
+        T = grip force - N t_0 / 2 (N t_0 before the grips move).
+        """
+        if sim.geometry.kind != "staple":
+            return grip_force
+        return grip_force - sim.geometry.n_crossing * sim.beads.stretching_tension / 2
+
+    @staticmethod
+    def reference_tension(sim) -> float:
+        return model.reference_tension(sim.geometry.n_crossing, sim.beads.stretching_tension,
+                                       staple=sim.geometry.kind == "staple")
+
     def teardown(self, sim):
-        T0 = sim.geometry.n_fibres * sim.beads.stretching_tension / 2
-        forces = np.array([h["T"] for h in self.history])
-        T_M = float(forces.max())
-        return {"t0": sim.beads.stretching_tension, "T_0": T0, "T_M": T_M, "t_M_over_t0": T_M / T0,
-                "broken_bonds": sim.broken_bonds(),
-                "t_M": 2 * T_M / sim.geometry.n_fibres, "steps": sim.engine.step - self.start_step}
+        T0 = self.reference_tension(sim)
+        T_M = peak_tension([h["T"] for h in self.history])
+        t0 = sim.beads.stretching_tension
+        return {"t0": t0, "T_0": T0, "T_M": T_M, "t_M_over_t0": T_M / T0,
+                "broken_bonds": sim.broken_bonds(), "t_M": t0 * T_M / T0, "steps": sim.engine.step - self.start_step}
