@@ -224,6 +224,12 @@ class Protocol(_Section):
                                     "L relative to the other brush; the run ends when half the fibres have", "",
                                     _between(0.0, 1.0))
     max_tension_ratio: float = _param(1000.0, "force mode: give up when t / t_0 exceeds this", "", _positive)
+    twist_control: str | None = _param(None, "'forces' (unset): orthoradial end forces s twist the yarn (the paper's "
+                                       "simulations); 'clamps': the fibre ends keep their height and turn by "
+                                       "+-theta/2 over twist_time, as when a yarn of fixed length is twisted, so a "
+                                       "fibre at radius r stretches by gamma_r^2 / 2 (the paper's optimal radius); "
+                                       "needs separation = 'displacement'", "", _one_of("forces", "clamps"),
+                                       kind=str, optional=True)
     loading_schedule: str = _param("probe", "force mode: 'constant': ln t grows at loading_rate from the start; "
                                    "'probe': a fast probe at probe_loading_rate finds where the brushes separate, "
                                    "then the run goes back probe_margin in ln t and loads at loading_rate from "
@@ -293,6 +299,10 @@ class Config:
             raise ConfigError("material.bending_stiffness", self.material.bending_stiffness,
                               "cannot be set together with material.rupture_strain: a broken backbone bond "
                               "would leave its bending angles acting across the break")
+        if self.protocol.twist_control == "clamps" and (self.protocol.separation != "displacement" or y.staple):
+            raise ConfigError("protocol.twist_control", "clamps",
+                              "needs protocol.separation = 'displacement' (the clamps become the grips) and "
+                              "continuous fibres")
         if y.staple and self.protocol.separation != "displacement":
             raise ConfigError("protocol.separation", self.protocol.separation,
                               "must be 'displacement' for a staple yarn (yarn.fibres = 'staple'): its halves are "

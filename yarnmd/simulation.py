@@ -367,9 +367,11 @@ class Simulation:
             "T_M_over_T0": sep["t_M_over_t0"],
             "rupture_strain": self.config.material.rupture_strain,
             "broken_bonds": sep.get("broken_bonds", 0),
-            # breaking: the peak ended with broken backbones (t_M is about the rupture
-            # tension); sliding: with every fibre whole
-            "failure_mode": "breaking" if sep.get("broken_bonds", 0) > 0 else "sliding",
+            "broken_bonds_in_twist": stages["twist"].get("broken_bonds", 0),
+            # breaking: bonds broke during the separation (t_M is about the rupture tension);
+            # sliding: none did (with twisting clamps, bonds may already have broken in the twist)
+            "failure_mode": ("breaking" if sep.get("broken_bonds", 0) > stages["twist"].get("broken_bonds", 0)
+                             else "sliding"),
             "ln_T_M_over_T0": math.log(sep["t_M_over_t0"]) if sep["t_M_over_t0"] > 0 else float("nan"),
             **self._model_predictions(H),
             "steps": {name: s["steps"] for name, s in stages.items()},

@@ -8,6 +8,8 @@
    at radius r_i. In equilibrium each fibre is then a helix with tan(alpha) = s / t_0 =
    r theta / L, the same twist theta for every fibre. Runs until the measured twist has
    settled. Then friction is raised to mu_m, the damping removed, and the yarn settles.
+   With ``protocol.twist_control = "clamps"`` the ends are instead held at their height
+   and turned by +-theta/2 (the yarn keeps its length, so its fibres stretch).
 3. Separation, either
    - :class:`ForceSeparation` (the paper's simulations): keeping t_0 and s, the tension on
      the bottom ends of brush A and the top ends of brush B grows exponentially,
@@ -200,10 +202,40 @@ class Twist(Stage):
     def setup(self, sim):
         super().setup(sim)
         _set_friction(sim, sim.config.protocol.twist_friction)
-        _tension_fixes(sim)
-        _twist_fixes(sim)
+        self.clamped = sim.config.protocol.twist_control == "clamps"
+        if self.clamped:
+            self._clamps(sim)
+        else:
+            _tension_fixes(sim)
+            _twist_fixes(sim)
         sim.engine.command(f"fix calm all viscous {sim.beads.twist_drag:.10g}")
         self.locked = False
+
+    def _clamps(self, sim):
+        """Twist by clamps: every fibre end keeps its height; the top ends turn by +theta/2
+        and the bottom ends by -theta/2 about the axis, at a constant rate over twist_time
+        (then they are held). A fibre at radius r then stretches by about gamma_r^2 / 2."""
+        p = sim.config.protocol
+        half_turn = math.pi * p.twist_turns  # theta / 2, rad
+        steps = max(1, round(p.twist_time * sim.beads.transit_time / sim.beads.timestep))
+        self.turn_end_step = sim.engine.step + steps
+        xc, yc = sim.positions()[:, :2].mean(axis=0)
+        sim.engine.command(f"""
+            group clamped union top_ends bottom_ends
+            group unclamped subtract all clamped
+            unfix integrate
+            fix integrate unclamped {sim.integrator}
+        """)
+        if half_turn > 0:
+            period = 2 * math.pi * steps * sim.beads.timestep / half_turn
+            sim.engine.command(f"fix clamp_top top_ends move rotate {xc:.17g} {yc:.17g} 0 0 0 1 {period:.17g}\n"
+                               f"fix clamp_bottom bottom_ends move rotate {xc:.17g} {yc:.17g} 0 0 0 -1 {period:.17g}")
+        else:
+            self._hold(sim)
+
+    @staticmethod
+    def _hold(sim):
+        sim.engine.command("fix clamp_top top_ends move linear 0 0 0\nfix clamp_bottom bottom_ends move linear 0 0 0")
 
     def progress(self, sim):
         if not self.history:
@@ -211,7 +243,14 @@ class Twist(Stage):
         return {"theta/2pi": self.history[-1]["theta"] / (2 * math.pi)}
 
     def advance(self, sim):
-        sim.engine.run(sim.chunk_steps, setup=not self.history or self.history[-1].get("relock", False))
+        steps = sim.chunk_steps
+        turning = self.clamped and sim.engine.step < self.turn_end_step
+        if turning:  # stop the clamps exactly at theta / 2
+            steps = min(steps, self.turn_end_step - sim.engine.step)
+        sim.engine.run(steps, setup=not self.history or self.history[-1].get("relock", False))
+        if turning and sim.engine.step >= self.turn_end_step:
+            sim.engine.command("unfix clamp_top\nunfix clamp_bottom")
+            self._hold(sim)
         _set_axis(sim)
         tw = _measure(sim)
         row = {"step": sim.engine.step, "time": sim.engine.time, "theta": tw.twist_angle,
@@ -232,7 +271,8 @@ class Twist(Stage):
             row["relock"] = True
             return False
         broken = sim.broken_bonds() if sim.config.material.rupture_strain is not None else 0
-        if broken:
+        row["broken_bonds"] = broken
+        if broken and not self.clamped:  # twisting by clamps stretches the fibres: they may break
             raise StageError(f"stage twist: {broken} backbone bonds broke before the separation; "
                              f"material.rupture_strain = {sim.config.material.rupture_strain:g} is too low for "
                              f"this twist")
@@ -245,7 +285,10 @@ class Twist(Stage):
 
     def teardown(self, sim):
         tw = _measure(sim)
-        sim.engine.command("unfix stretch_top\nunfix stretch_bottom\nunfix twist_top\nunfix twist_bottom")
+        if self.clamped:
+            sim.engine.command("unfix clamp_top\nunfix clamp_bottom")
+        else:
+            sim.engine.command("unfix stretch_top\nunfix stretch_bottom\nunfix twist_top\nunfix twist_bottom")
         g = sim.geometry
         strain = float(np.mean(_contour(sim.positions(), sim.beads_per_fibre) /
                                _contour(g.positions, sim.beads_per_fibre) - 1.0)) if g.kind == "staple" else None
@@ -439,9 +482,8 @@ class DisplacementSeparation(Stage):
         if sim.geometry.kind == "staple" and p.twist_turns > 0:
             # a staple fibre's inner ends keep the orthoradial force s, as in the force protocol
             _twist_fixes(sim, top="top_A", bottom="bottom_B")
+        self._free_ends(sim, t0)
         sim.engine.command(f"""
-            fix stretch_top top_A addforce 0 0 {t0:.10g}
-            fix stretch_bottom bottom_B addforce 0 0 {-t0:.10g}
             group grips union bottom_A top_B
             group free subtract all grips
             unfix integrate
@@ -461,6 +503,26 @@ class DisplacementSeparation(Stage):
         self.z0 = sim.positions()[:, 2].copy()
         self.speed = v
         self.peak = 0.0
+
+    @staticmethod
+    def _free_ends(sim, t0: float) -> None:
+        """Forces on the free ends (brush A's top ends, brush B's bottom ends): t_0 along z.
+        After twisting by clamps they instead keep the force their clamp exerted, so that
+        letting go of a clamp sends no shock down the fibres (whose twist stretched them,
+        and of which some may have broken)."""
+        if sim.config.protocol.twist_control != "clamps":
+            sim.engine.command(f"fix stretch_top top_A addforce 0 0 {t0:.10g}\n"
+                               f"fix stretch_bottom bottom_B addforce 0 0 {-t0:.10g}")
+            return
+        sim.engine.run(0, setup=True)  # the forces of the twisted yarn on every bead
+        sim.engine.command("""
+            fix clamp_force all store/state 0 fx fy fz
+            variable clamp_fx atom -f_clamp_force[1]
+            variable clamp_fy atom -f_clamp_force[2]
+            variable clamp_fz atom -f_clamp_force[3]
+            fix stretch_top top_A addforce v_clamp_fx v_clamp_fy v_clamp_fz
+            fix stretch_bottom bottom_B addforce v_clamp_fx v_clamp_fy v_clamp_fz
+        """)
 
     def progress(self, sim):
         if not self.history:
