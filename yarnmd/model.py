@@ -89,20 +89,27 @@ def critical_hercules_number(rupture_strain, fibre_length, fibre_diameter, tortu
     return inverse_amplification_staple(target)
 
 
-def inverse_amplification_staple(amplification):
-    """The H >= 0 with A(H) = amplification (eq. 7b), by bisection; A is increasing."""
+def inverse_amplification(amplification, law=None):
+    """The H >= 0 with law(H) = amplification, by bisection; ``law`` is increasing from
+    law(0) = 1: eq. 7b's A (the default), eq. 6b's ``amplification_continuous`` or eq. 2."""
+    law = amplification_staple if law is None else law
     if amplification < 1.0:
         raise ValueError(f"amplification = {amplification!r}: must be >= 1 (A(0) = 1)")
     lo, hi = 0.0, 1.0
-    while amplification_staple(hi) < amplification:
+    while law(hi) < amplification:
         hi *= 2.0
     for _ in range(200):
         mid = 0.5 * (lo + hi)
-        if amplification_staple(mid) < amplification:
+        if law(mid) < amplification:
             lo = mid
         else:
             hi = mid
     return 0.5 * (lo + hi)
+
+
+def inverse_amplification_staple(amplification):
+    """The H >= 0 with A(H) = amplification (eq. 7b)."""
+    return inverse_amplification(amplification, amplification_staple)
 
 
 def critical_hercules_scaling(fibre_length, fibre_diameter):

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import json
 import sys
 import tomllib
 from dataclasses import dataclass
@@ -83,6 +84,19 @@ class Sweep:
             if p.name == name:
                 return p
         raise YarnmdError(f"sweep: no point {name!r} in {self.path}")
+
+
+def point_results(root: str | Path) -> list[dict]:
+    """The result.json of every finished point under ``root``/points/, each with its folder
+    name as ``"point"``; a line on stdout for each point that is not done."""
+    out = []
+    for path in sorted((Path(root) / "points").glob("*/result.json")):
+        result = json.loads(path.read_text())
+        if result.get("status") != "done":
+            print(f"not done {path.parent.name}: {result.get('status')}: {result.get('error')}")
+            continue
+        out.append({"point": path.parent.name, **result})
+    return out
 
 
 def _toml(value) -> str:

@@ -12,7 +12,6 @@ summary.csv and fig_bending.png/.pdf.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -24,21 +23,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from yarnmd import model  # noqa: E402
+from yarnmd.sweep import point_results  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 
 
 def read_points() -> pd.DataFrame:
     rows = []
-    for path in sorted((HERE / "runs" / "points").glob("*/result.json")):
-        r = json.loads(path.read_text())
-        if r.get("status") != "done":
-            print(f"skipped {path.parent.name}: {r.get('status')}: {r.get('error')}")
-            continue
+    for r in point_results(HERE / "runs"):
         cfg = r["config"]
         B = cfg["material"].get("bending_stiffness", 0.0)
         p = r["L"] / r["theta"] if r["theta"] > 1e-9 else math.inf
-        rows.append({"point": path.parent.name, "B": B, "turns_nominal": cfg["protocol"]["twist_turns"],
+        rows.append({"point": r["point"], "B": B, "turns_nominal": cfg["protocol"]["twist_turns"],
                      "theta_turns": r["theta_turns"], "gamma": r["gamma"], "H": r["H"],
                      "T_M_over_T0": r["T_M_over_T0"], "ln": r["ln_T_M_over_T0"],
                      "eq6b_ln": math.log(r["eq6b_T_M_over_T0"]),

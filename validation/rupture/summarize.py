@@ -12,14 +12,14 @@ Writes table.md, summary.csv and fig1e_rupture.png/.pdf beside this file.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
 import numpy as np
 import pandas as pd
 
-from yarnmd.model import amplification_continuous
+from yarnmd.model import amplification_continuous, inverse_amplification
+from yarnmd.sweep import point_results
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -29,12 +29,8 @@ HERE = Path(__file__).resolve().parent
 
 def load_runs():
     rows = []
-    for result_file in sorted((HERE / "runs" / "points").glob("*/result.json")):
-        r = json.loads(result_file.read_text())
-        name = result_file.parent.name
-        if r.get("status") != "done":
-            print(f"skipped {name}: {r.get('status')}: {r.get('error')}")
-            continue
+    for r in point_results(HERE / "runs"):
+        name = r["point"]
         if r.get("rupture_strain") is None:
             print(f"skipped {name}: no rupture_strain")
             continue
@@ -48,14 +44,6 @@ def load_runs():
             "failure_mode": r["failure_mode"], "broken_bonds": r["broken_bonds"],
         })
     return pd.DataFrame(rows).sort_values(["N", "eps_r", "H"], ignore_index=True)
-
-
-def invert(f, target, lo=0.0, hi=50.0, iterations=100):
-    """H with f(H) = target for an increasing f, by bisection on [lo, hi]."""
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(mid) < target else (lo, mid)
-    return 0.5 * (lo + hi)
 
 
 def locate_h_c(s):
@@ -97,7 +85,7 @@ def main():
         summary.append({
             "N": n, "eps_r": eps_r, "t_r/t_0": t_r,
             "last sliding H": last_slide, "first breaking H": first_break,
-            "eq. 6b H_c": invert(amplification_continuous, t_r),
+            "eq. 6b H_c": inverse_amplification(t_r, amplification_continuous),
             "eq. 2 H_c": np.log(t_r) / 0.75,
             "ceiling T_M/t_r (median)": s[s.failure_mode == "breaking"].T_M_over_t_r.median(),
             "runs": len(s),
