@@ -93,3 +93,11 @@ def test_eq5_growth_rate_integrates_to_the_capstan_exponent():
 def test_inverse_refuses_amplification_below_one():
     with pytest.raises(ValueError, match="must be >= 1"):
         model.inverse_amplification_staple(0.5)
+
+
+def test_inverse_amplification_undoes_each_law():
+    for law in (model.amplification_staple, model.amplification_continuous, model.amplification_eq2):
+        for a in (1.0, 3.0, 15.0, 1e4):
+            assert law(model.inverse_amplification(a, law)) == pytest.approx(a, rel=1e-9)
+    # A(H_c) = t_r / t_0 = 5 with eq. 6b: the H_c validation/rupture compares with
+    assert model.inverse_amplification(5.0, model.amplification_continuous) == pytest.approx(2.229, abs=1e-3)
