@@ -84,7 +84,7 @@ def checks(t: pd.DataFrame) -> list[str]:
 
 
 def figure(t: pd.DataFrame) -> None:
-    fig, ax = plt.subplots(figsize=(4.2, 3.0), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(5.4, 3.0), constrained_layout=True)
     markers = iter("o^sDv<>")
     for (n, seed, v), rows in t.groupby(["N", "seed", "grip_speed"]):
         label = f"N = {n}" + (f", seed {seed}" if seed != 1 else "") + (f", grip {v:g} c" if v != 1e-4 else "")
@@ -96,7 +96,12 @@ def figure(t: pd.DataFrame) -> None:
     ax.set_ylim(0.8, max(3.0, t.T_M_over_NT0.max() * 1.3))
     ax.set_xlabel("$\\mathcal{H} = \\mu R \\mathcal{L}/p^2$, $\\mu = 1.13\\,\\mu_m$")
     ax.set_ylabel("$T_M / N t_0$")
-    ax.legend(fontsize=6)
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+    ax.yaxis.set_major_formatter(ScalarFormatter())
+    ax.yaxis.set_minor_formatter(NullFormatter())
+    ax.set_yticks([1, 2, 3, 5, 10])
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     for ext in ("png", "pdf"):
         fig.savefig(HERE / f"fig4_staple.{ext}", dpi=200)
 
