@@ -136,6 +136,17 @@ def _contour(positions: np.ndarray, beads_per_fibre: int) -> np.ndarray:
     return np.sum(np.linalg.norm(np.diff(chains, axis=1), axis=2), axis=1)
 
 
+def _chain_strain(sim) -> float:
+    """Mean fibre strain along the chains, against their contour as built (helical fibres)."""
+    return float(np.mean(_contour(sim.positions(), sim.beads_per_fibre) /
+                         _contour(sim.geometry.positions, sim.beads_per_fibre) - 1.0))
+
+
+def _twisted_staple(sim) -> bool:
+    """A staple yarn built twisted: end forces s hold its twist in every stage."""
+    return sim.geometry.kind == "staple" and sim.config.protocol.twist_turns > 0
+
+
 class Stretch(Stage):
     """t_0 on both ends of every fibre, damped, until the fibres' strain has settled."""
 
@@ -144,7 +155,7 @@ class Stretch(Stage):
     def setup(self, sim):
         super().setup(sim)
         _tension_fixes(sim)
-        if sim.geometry.kind == "staple" and sim.config.protocol.twist_turns > 0:
+        if _twisted_staple(sim):
             # A staple yarn is built twisted: the end forces s hold it from the start, and it
             # is stretched without friction, since twisted fibres hold tension by friction
             # (even at 0.05, the mean fibre strain stayed at 0.85 prestrain, creeping).
@@ -154,9 +165,8 @@ class Stretch(Stage):
 
     def _strain(self, sim):
         g = sim.geometry
-        if g.kind == "staple":  # helical fibres: along the chain, against the contour as built
-            return float(np.mean(_contour(sim.positions(), sim.beads_per_fibre) /
-                                 _contour(g.positions, sim.beads_per_fibre) - 1.0))
+        if g.kind == "staple":
+            return _chain_strain(sim)
         z = sim.positions()[:, 2]
         span = z[g.top_ends] - z[g.bottom_ends]
         rest = (sim.beads_per_fibre - 1) * g.bead_spacing
@@ -173,7 +183,7 @@ class Stretch(Stage):
                              "kinetic_energy": sim.engine.thermo("ke")})
         p = sim.config.protocol
         last = [h["strain"] / p.prestrain for h in self.history[-3:]]
-        if sim.geometry.kind == "staple" and p.twist_turns > 0:
+        if _twisted_staple(sim):
             # A twisted staple yarn creeps towards the prestrain as it compacts, slowly under
             # the stretch drag (0.66 to 0.86 prestrain in 50 L/c, N = 10, Lf/R = 20, 1 turn):
             # it stretches for stretch_time and settles in the twist stage, at 30x less drag.
@@ -189,7 +199,7 @@ class Stretch(Stage):
 
     def teardown(self, sim):
         sim.engine.command("unfix calm\nunfix stretch_top\nunfix stretch_bottom")
-        if sim.geometry.kind == "staple" and sim.config.protocol.twist_turns > 0:
+        if _twisted_staple(sim):
             sim.engine.command("unfix twist_top\nunfix twist_bottom")
         return {"strain": self.history[-1]["strain"], "steps": sim.engine.step - self.start_step}
 
@@ -289,11 +299,10 @@ class Twist(Stage):
             sim.engine.command("unfix clamp_top\nunfix clamp_bottom")
         else:
             sim.engine.command("unfix stretch_top\nunfix stretch_bottom\nunfix twist_top\nunfix twist_bottom")
-        g = sim.geometry
-        strain = float(np.mean(_contour(sim.positions(), sim.beads_per_fibre) /
-                               _contour(g.positions, sim.beads_per_fibre) - 1.0)) if g.kind == "staple" else None
-        return {"twist": tw.as_dict(), "broken_bonds": sim.broken_bonds(), "steps": sim.engine.step - self.start_step,
-                **({"strain": strain} if strain is not None else {})}
+        out = {"twist": tw.as_dict(), "broken_bonds": sim.broken_bonds(), "steps": sim.engine.step - self.start_step}
+        if sim.geometry.kind == "staple":
+            out["strain"] = _chain_strain(sim)
+        return out
 
 
 def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -479,7 +488,7 @@ class DisplacementSeparation(Stage):
         tr = GRIP_START_TRANSITS * sim.beads.transit_time
         # The grips hold their x, y (and so the twist) and start smoothly: their speed
         # rises as v (1 - exp(-time / tr)), so the start sends no shock down the yarn.
-        if sim.geometry.kind == "staple" and p.twist_turns > 0:
+        if _twisted_staple(sim):
             # a staple fibre's inner ends keep the orthoradial force s, as in the force protocol
             _twist_fixes(sim, top="top_A", bottom="bottom_B")
         self._free_ends(sim, t0)
@@ -501,8 +510,6 @@ class DisplacementSeparation(Stage):
             fix grip_force all ave/time 1 {sim.chunk_steps} {sim.chunk_steps} c_grip_force_A c_grip_force_B
         """)
         self.z0 = sim.positions()[:, 2].copy()
-        self.speed = v
-        self.peak = 0.0
 
     @staticmethod
     def _free_ends(sim, t0: float) -> None:
@@ -532,7 +539,7 @@ class DisplacementSeparation(Stage):
 
     def advance(self, sim):
         sim.engine.run(sim.chunk_steps, setup=not self.history)
-        if sim.geometry.kind == "staple" and sim.config.protocol.twist_turns > 0:
+        if _twisted_staple(sim):
             _set_axis(sim)
         e = sim.engine
         # The yarn pulls the grips back: up on brush A's bottom grip, down on brush B's top
