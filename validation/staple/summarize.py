@@ -80,15 +80,29 @@ def checks(t: pd.DataFrame) -> list[str]:
         if len(ref):
             lines.append(f"seed 2 against seed 1, N = {s.N}, {s.turns_nominal:g} turns: {s.T_M_over_NT0:.3f} "
                          f"against {ref.T_M_over_NT0.iloc[0]:.3f} (H {s.H:.2f} against {ref.H.iloc[0]:.2f})")
+    at_two = t[(t.turns_nominal == 2.0) & (t.grip_speed == 1e-4)]
+    for n, rows in at_two.groupby("N"):
+        if len(rows) < 2:
+            continue
+        eq6b = np.log(model.amplification_continuous(rows.H))
+        lines.append(f"N = {n}, 2 turns, {len(rows)} arrangements of fibre ends (seeds "
+                     f"{', '.join(str(x) for x in rows.seed)}): T_M/(N t_0) = "
+                     f"{', '.join(f'{x:.2f}' for x in rows.T_M_over_NT0)}; ln {rows.ln.mean():.2f} +- {rows.ln.std():.2f} "
+                     f"(sd) at H = {rows.H.mean():.2f} +- {rows.H.std():.2f}; eq. 7b ln {rows.eq7b_ln.mean():.2f}, "
+                     f"eq. 6b (two brushes) ln {eq6b.mean():.2f}")
     return lines
 
 
 def figure(t: pd.DataFrame) -> None:
     fig, ax = plt.subplots(figsize=(5.4, 3.0), constrained_layout=True)
-    markers = iter("o^sDv<>")
-    for (n, seed, v), rows in t.groupby(["N", "seed", "grip_speed"]):
-        label = f"N = {n}" + (f", seed {seed}" if seed != 1 else "") + (f", grip {v:g} c" if v != 1e-4 else "")
-        ax.plot(rows.H, rows.T_M_over_NT0, next(markers), label=label)
+    for ((n, v), rows), m in zip(t.groupby(["N", "grip_speed"]), "o^sDv<>"):
+        label = f"N = {n}" + (f", grip {v:g} c" if v != 1e-4 else "")
+        first = rows[rows.seed == 1]
+        line, = ax.plot(first.H, first.T_M_over_NT0, m, label=label + " (seed 1)")
+        other = rows[rows.seed != 1]
+        if len(other):
+            ax.plot(other.H, other.T_M_over_NT0, m, mfc="none", color=line.get_color(),
+                    label=label + ", other seeds")
     h = np.linspace(0, max(1.0, t.H.max() * 1.1), 200)
     ax.plot(h, model.amplification_staple(h), "k-", lw=1, label="eq. 7b: $A(\\mathcal{H})$")
     ax.plot(h, model.amplification_continuous(h), "k:", lw=1, label="eq. 6b (two brushes)")
