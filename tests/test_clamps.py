@@ -38,3 +38,14 @@ def test_clamps_twist_to_the_nominal_angle_and_stretch_the_fibres_by_gamma_squar
     assert np.all(strain > 3e-3)  # several times the prestrain 1e-3
     assert strain == pytest.approx(helix, rel=0.15)
     assert r["T_M_over_T0"] > 1.5 and r["failure_mode"] == "sliding"
+
+
+@pytest.mark.lammps
+def test_a_yarn_locked_by_clamped_twist_breaks_near_the_rupture_force_and_the_run_ends(tmp_path):
+    """At gamma = 0.38 the twisted yarn holds more than its fibres: the grips stretch them to
+    rupture (t_r = 15 t_0); the run stops 2 L/c after the first break, with T_M near T_r."""
+    over = TINY + ["protocol.twist_turns=1.2", "protocol.prestrain=6.7e-3", "material.rupture_strain=0.1"]
+    r = run(build(load_config(overrides=over), tmp_path / "locked").directory, quiet=True)
+    assert r["broken_bonds_in_twist"] == 0 and r["broken_bonds"] > 0
+    assert r["failure_mode"] == "breaking"
+    assert r["T_M_over_T0"] / (0.1 / 6.7e-3) == pytest.approx(1.0, abs=0.25)

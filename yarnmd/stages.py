@@ -26,7 +26,8 @@ brush, since the separation started. In force mode a fibre *slides* when its sli
 exceeds ``sliding_factor`` times the elastic creep speed, and the brushes have separated
 when half of all fibres slide; t_M is the tension then (see :class:`ForceSeparation`).
 In displacement mode the run ends when half of all fibres have slipped out by more than
-``separation_slip`` * L (5 % of L), long after the force peak. Waiting for every fibre
+``separation_slip`` * L (5 % of L), long after the force peak, or, when fibres break,
+2 L/c after the first bond broke in the separation. Waiting for every fibre
 could wait forever (a few caught fibres); the runs stop before slipped fibres run away.
 
 Each stage exposes ``setup(sim)`` (issue fixes), ``advance(sim)`` (one chunk, one
@@ -43,7 +44,7 @@ import numpy as np
 from . import model
 from .errors import YarnmdError
 from .lammps_input import friction_command
-from .measure import measure_twist, peak_tension
+from .measure import PEAK_WINDOW_CHUNKS, measure_twist, peak_tension
 
 
 #: Displacement mode: the grips reach their speed over this many transit times L/c.
@@ -510,6 +511,8 @@ class DisplacementSeparation(Stage):
             fix grip_force all ave/time 1 {sim.chunk_steps} {sim.chunk_steps} c_grip_force_A c_grip_force_B
         """)
         self.z0 = sim.positions()[:, 2].copy()
+        self.broken_before = sim.broken_bonds() if sim.config.material.rupture_strain is not None else 0
+        self.chunks_since_break = None
 
     @staticmethod
     def _free_ends(sim, t0: float) -> None:
@@ -556,6 +559,12 @@ class DisplacementSeparation(Stage):
                "slipped_fraction": float(np.mean(slips > threshold)), "broken_bonds": sim.broken_bonds(),
                "kinetic_energy": e.thermo("ke")}
         self.history.append(row)
+        if row["broken_bonds"] > self.broken_before:
+            # Fibres broke: the yarn has failed by breaking. The run ends once the peak's
+            # running mean is complete; a loose piece under its end force would fly off.
+            self.chunks_since_break = 0 if self.chunks_since_break is None else self.chunks_since_break + 1
+            if self.chunks_since_break >= PEAK_WINDOW_CHUNKS:
+                return True
         return row["slipped_fraction"] >= 0.5
 
     @staticmethod
