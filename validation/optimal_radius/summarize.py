@@ -32,8 +32,8 @@ def read_points() -> pd.DataFrame:
     for path in sorted((HERE / "runs" / "points").glob("*/result.json")):
         r = json.loads(path.read_text())
         cfg = r["config"]
-        row = {"point": path.parent.name, "N": cfg["yarn"]["n_fibres"], "turns_nominal": cfg["protocol"]["twist_turns"],
-               "status": r.get("status")}
+        row = {"point": path.parent.name, "N": cfg["yarn"]["n_fibres"], "seed": cfg["yarn"]["seed"],
+               "turns_nominal": cfg["protocol"]["twist_turns"], "status": r.get("status")}
         if r.get("status") == "done":
             ratio = r["rupture_strain"] / cfg["protocol"]["prestrain"]  # t_r / t_0
             row.update({"R_mm": r["R"] * 1e3, "theta_turns": r["theta_turns"], "gamma": r["gamma"], "H": r["H"],
@@ -44,7 +44,7 @@ def read_points() -> pd.DataFrame:
         else:
             print(f"not done {path.parent.name}: {r.get('status')}: {r.get('error')}")
         rows.append(row)
-    return pd.DataFrame(rows).sort_values(["N", "turns_nominal"])
+    return pd.DataFrame(rows).sort_values(["N", "seed", "turns_nominal"])
 
 
 def main() -> None:
@@ -54,7 +54,7 @@ def main() -> None:
     h_c = model.inverse_amplification(first.t_r_over_t0, model.amplification_continuous)
     mu = model.MU_OVER_MU_M_SIMULATION * first.mu_m
     r_opt = 2 * mu * first.eps_r * first.L / h_c * 1e3
-    cols = ["theta_turns", "gamma", "H", "T_M_over_T0", "T_M_over_T_r", "broken_in_twist", "broken", "failure_mode"]
+    cols = ["seed", "theta_turns", "gamma", "H", "T_M_over_T0", "T_M_over_T_r", "broken_in_twist", "broken", "failure_mode"]
     parts = [f"# The optimal radius: the runs\n\nt_r / t_0 = {first.t_r_over_t0:.3g}; eq. 6b gives H_c = {h_c:.3g}; "
              f"R_opt = 2 mu eps_r L / H_c = {r_opt:.3g} mm (mu = 1.13 mu_m, L = {first.L * 1e3:.3g} mm).\n"]
     best = []
@@ -65,10 +65,13 @@ def main() -> None:
         failed = rows[rows.status != "done"]
         if len(failed):
             parts.append("not done: " + ", ".join(f"{x:g} turns" for x in failed.turns_nominal) + "\n")
-        top = ok.loc[ok.T_M_over_T_r.idxmax()]
+        main = ok[ok.seed == 1]
+        top = main.loc[main.T_M_over_T_r.idxmax()]
+        others = ok[ok.seed != 1]  # run at gamma = 0.28, near every radius's peak
         best.append({"N": n, "R_mm": ok.R_mm.median(), "R_over_R_opt": ok.R_mm.median() / r_opt,
-                     "strongest T_M/T_r": top.T_M_over_T_r, "at gamma": top.gamma, "at H": top.H,
+                     "strongest T_M/T_r (seed 1)": top.T_M_over_T_r, "at gamma": top.gamma, "at H": top.H,
                      "its broken bonds in twist": top.broken_in_twist,
+                     "other seeds, gamma = 0.28": ", ".join(f"{x:.2f}" for x in others.T_M_over_T_r) or "-",
                      "largest gamma without twist breaks": ok[ok.broken_in_twist == 0].gamma.max()})
     best = pd.DataFrame(best)
     parts.append("## The strongest yarn of each radius\n\n" + best.to_markdown(index=False, floatfmt=".3g") + "\n")
@@ -78,17 +81,23 @@ def main() -> None:
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(7.0, 2.9), constrained_layout=True)
     for n, rows in done.groupby("N"):
-        line, = a.plot(rows.gamma, rows.T_M_over_T_r, "o-", ms=4, label=f"N = {n}, R = {rows.R_mm.median():.2g} mm")
+        main = rows[rows.seed == 1].sort_values("gamma")
+        line, = a.plot(main.gamma, main.T_M_over_T_r, "o-", ms=4, label=f"N = {n}, R = {rows.R_mm.median():.2g} mm")
+        others = rows[rows.seed != 1]
+        a.plot(others.gamma, others.T_M_over_T_r, "o", mfc="none", ms=4, color=line.get_color())
         broke = rows[rows.broken_in_twist > 0]
         a.plot(broke.gamma, broke.T_M_over_T_r, "x", color="k", ms=6)
     a.axvline(np.sqrt(2 * (first.eps_r - first.eps_r / first.t_r_over_t0)), color="grey", ls=":", lw=1)
     a.set_xlabel("twist rate $\\gamma = R\\theta/L$ (measured)")
     a.set_ylabel("$T_M / T_r$")
-    a.legend(fontsize=6, title="x: fibres broke in the twist", title_fontsize=6)
-    b.plot(best.R_mm, best["strongest T_M/T_r"], "o-")
+    a.legend(fontsize=6, title="x: fibres broke in the twist; open: other seeds", title_fontsize=6)
+    b.plot(best.R_mm, best["strongest T_M/T_r (seed 1)"], "o-")
     b.axvline(r_opt, color="k", ls="--", lw=1, label=f"$R_{{opt}}$ = {r_opt:.2g} mm")
     b.set_xlabel("yarn radius $R$ (mm)")
     b.set_ylabel("strongest $T_M / T_r$ over the twists")
+    for _, row in best.iterrows():  # the other arrangements, at gamma = 0.28
+        values = [float(x) for x in row["other seeds, gamma = 0.28"].split(", ") if x != "-"]
+        b.plot([row.R_mm] * len(values), values, "o", mfc="none", color="tab:blue")
     b.legend(fontsize=6)
     for ext in ("png", "pdf"):
         fig.savefig(HERE / f"fig_optimal_radius.{ext}", dpi=200)
