@@ -81,3 +81,12 @@ def test_twist_amplifies_the_tension_a_staple_yarn_holds(staple_runs):
     assert r["theta_turns"] == pytest.approx(1, rel=0.1)  # built twisted, held by the end forces
     assert r["H"] > 0.3
     assert r["T_M_over_T0"] > staple_runs[0]["T_M_over_T0"] + 0.15
+
+
+def test_yarnmd_build_of_a_staple_yarn_says_what_eq_7b_predicts(in_tmp, capsys):
+    from yarnmd.cli import main
+
+    assert main(["build", "--set", "yarn.fibres=staple", "--set", "protocol.separation=displacement",
+                 "--set", "yarn.n_fibres=4", "--set", "yarn.length=0.03", "-o", "out"]) == 0
+    out = capsys.readouterr().out
+    assert "12 fibres" in out and "4 fibres per section" in out and "eq. 7b predicts T_M/(N t_0) = A(H)" in out

@@ -59,9 +59,15 @@ def run_build(args) -> int:
           f"{g['length_over_radius']:.3g}")
     print(f"  t_0 = {b.beads.stretching_tension:.4g} N, timestep = {b.beads.timestep:.4g} s, "
           f"L/c = {b.beads.transit_time:.4g} s")
+    if cfg.yarn.staple:
+        print(f"  staple yarn: {g['fibres_per_section']} fibres per section, fibre length Lf = L, "
+              f"extent {g['extent_m'] * 1e3:.4g} mm")
+        predicted = f"eq. 7b predicts T_M/(N t_0) = A(H) = {model.amplification_staple(h):.3g}"
+    else:
+        predicted = f"eq. 2 predicts T_M/T_0 = {model.amplification_eq2(h):.3g}"
     print(f"  nominal twist {cfg.protocol.twist_turns:g} turns: gamma = "
           f"{model.twist_rate(theta, cfg.yarn.radius, cfg.yarn.yarn_length):.3g}, H = {h:.3g} "
-          f"(mu = 1.13 mu_m), eq. 2 predicts T_M/T_0 = {model.amplification_eq2(h):.3g}")
+          f"(mu = 1.13 mu_m), {predicted}")
     return 0
 
 

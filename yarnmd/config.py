@@ -128,7 +128,7 @@ class Yarn(_Section):
     R = a sqrt(N / phi) with a = d / 2 (the paper's definition), and L = length, or
     length_over_radius * R when length is not given. L is the length of a fibre: of the
     whole yarn for continuous fibres, Lf for staple fibres (``fibres = "staple"``, where a
-    yarn of about 3 Lf holds 3 N fibres; see :mod:`yarnmd.geometry`).
+    yarn of 3 to 4 Lf holds 3 N fibres; see :mod:`yarnmd.geometry`).
     """
 
     _name = "yarn"
