@@ -25,8 +25,8 @@ Two kinds of yarn (``yarn.fibres``):
   upper half (``brush`` 1) is the crossing fibres with c > 0 (they rise) and the upper
   fillers, the lower half (``brush`` 0) the crossing fibres with c < 0 (they descend)
   and the lower fillers. ``crossing`` marks the crossing fibres; the cross-section
-  ``centres`` are per lane (at z = 0), and ``lane`` gives each fibre's lane. A staple
-  yarn is built twisted: each lane is a helix (see :func:`build_geometry`).
+  ``centres`` are per lane (at z = 0). A staple yarn is built twisted: each lane is a
+  helix (see :func:`build_geometry`).
 
 The realised yarn radius is the radius of the uniform disc with the same second moment
 as the fibre centres, R = sqrt(2 <r^2>), and the realised packing fraction is
@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -52,6 +53,13 @@ def yarn_radius(xy: np.ndarray, axis: np.ndarray | None = None) -> float:
     xy = np.asarray(xy, dtype=float)
     axis = xy.mean(axis=0) if axis is None else np.asarray(axis, dtype=float)
     return float(np.sqrt(2.0 * np.mean(np.sum((xy - axis) ** 2, axis=1))))
+
+
+def chain_lengths(positions: np.ndarray, fibre: np.ndarray) -> np.ndarray:
+    """Length along the chain of each fibre: the sum of its bead-to-bead distances, in m."""
+    step = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+    same = fibre[:-1] == fibre[1:]
+    return np.bincount(fibre[:-1][same], weights=step[same], minlength=int(fibre.max()) + 1)
 
 
 def pack_fibres(n: int, fibre_radius: float, radius: float, rng: np.random.Generator,
@@ -128,14 +136,11 @@ class YarnGeometry:
     nominal_radius: float
     kind: str = "continuous"
     crossing: np.ndarray | None = None
-    lane: np.ndarray | None = None
 
     def __post_init__(self):
         n = len(self.bottom_ends)
         if self.crossing is None:
             object.__setattr__(self, "crossing", np.ones(n, dtype=bool))
-        if self.lane is None:
-            object.__setattr__(self, "lane", np.arange(n))
 
     @property
     def n_fibres(self) -> int:
@@ -172,6 +177,11 @@ class YarnGeometry:
         """(n_bonds, 2) bead indices of the backbone: each bead to the next in its fibre."""
         i = np.arange(self.n_beads - 1)
         return np.stack([i, i + 1], axis=1)[self.fibre[:-1] == self.fibre[1:]]
+
+    @cached_property
+    def rest_contour(self) -> np.ndarray:
+        """(n_fibres,) length along the chain of each fibre as built, in m."""
+        return chain_lengths(self.positions, self.fibre)
 
     @property
     def angles(self) -> np.ndarray:
@@ -244,10 +254,9 @@ def _staple_geometry(yarn: Yarn, centres: np.ndarray, rng: np.random.Generator, 
     positions[..., 2] = z
     brush = np.stack([np.zeros(n, int), rising.astype(int), np.ones(n, int)], axis=1)
     crossing = np.stack([np.zeros(n, bool), np.ones(n, bool), np.zeros(n, bool)], axis=1)
-    lane = np.repeat(np.arange(n), STAPLE_FIBRES_PER_LANE)
     n_fibres = n * STAPLE_FIBRES_PER_LANE
     first = np.arange(n_fibres) * m
     return YarnGeometry(centres=centres, brush=brush.reshape(-1), positions=positions.reshape(-1, 3),
                         fibre=np.repeat(np.arange(n_fibres), m), bottom_ends=first, top_ends=first + m - 1,
                         fibre_diameter=d, bead_spacing=l, length=lf, nominal_radius=yarn.radius,
-                        kind="staple", crossing=crossing.reshape(-1), lane=lane)
+                        kind="staple", crossing=crossing.reshape(-1))

@@ -43,6 +43,7 @@ import numpy as np
 
 from . import model
 from .errors import YarnmdError
+from .geometry import chain_lengths
 from .lammps_input import friction_command
 from .measure import PEAK_WINDOW_CHUNKS, measure_twist, peak_tension
 
@@ -131,16 +132,10 @@ def _measure(sim):
     return measure_twist(sim.positions(), g.fibre, g.fibre_diameter, fibre_length=g.kind == "staple")
 
 
-def _contour(positions: np.ndarray, beads_per_fibre: int) -> np.ndarray:
-    """Length along the chain of each fibre (all fibres have the same number of beads)."""
-    chains = positions.reshape(-1, beads_per_fibre, 3)
-    return np.sum(np.linalg.norm(np.diff(chains, axis=1), axis=2), axis=1)
-
-
 def _chain_strain(sim) -> float:
     """Mean fibre strain along the chains, against their contour as built (helical fibres)."""
-    return float(np.mean(_contour(sim.positions(), sim.beads_per_fibre) /
-                         _contour(sim.geometry.positions, sim.beads_per_fibre) - 1.0))
+    g = sim.geometry
+    return float(np.mean(chain_lengths(sim.positions(), g.fibre) / g.rest_contour - 1.0))
 
 
 def _twisted_staple(sim) -> bool:
