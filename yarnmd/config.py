@@ -236,6 +236,11 @@ class Protocol(_Section):
                                    "there", "", _one_of("constant", "probe"))
     probe_loading_rate: float = _param(0.2, "force mode, 'probe' schedule: loading rate of the probe",
                                        "1 / (L/c)", _positive)
+    twist_hold: str = _param("shear", "force mode: how the twist is held while the tension t rises on the pulled ends "
+                             "(yarnmd.twist_hold): 'shear': s = t_0 r theta / L on every end (the paper's words); "
+                             "'tension': the pulled ends' s grows as t r theta / L, so their force keeps its "
+                             "direction along the helix; 'grips': the pulled ends are held in x, y and free "
+                             "along z, as in the experiments' jaws", "", _one_of("shear", "tension", "grips"))
     probe_margin: float = _param(0.6, "force mode, 'probe' schedule: how far below the probe's separation (in "
                                  "ln t) the quasi-static loading starts", "", _positive)
 

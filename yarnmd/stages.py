@@ -46,6 +46,7 @@ from .errors import YarnmdError
 from .geometry import chain_lengths
 from .lammps_input import friction_command
 from .measure import PEAK_WINDOW_CHUNKS, measure_twist, peak_tension
+from .twist_hold import orthoradial_fixes, shear_coefficient, twist_hold
 
 
 #: Displacement mode: the grips reach their speed over this many transit times L/c.
@@ -111,19 +112,9 @@ def _set_axis(sim) -> None:
 
 def _twist_fixes(sim, top: str = "top_ends", bottom: str = "bottom_ends") -> None:
     """Orthoradial end forces s = t_0 r theta / L, +e_phi on the ``top`` ends, -e_phi on
-    the ``bottom`` ends (L: the fibre length)."""
-    cfg = sim.config
-    theta = 2 * math.pi * cfg.protocol.twist_turns
-    k = sim.beads.stretching_tension * theta / sim.geometry.length  # N per m of radius
+    the ``bottom`` ends (L: the fibre length); fix IDs twist_top, twist_bottom."""
     _set_axis(sim)
-    sim.engine.command(f"""
-        variable twist_fx atom {-k:.10g}*(y-v_yarn_yc)
-        variable twist_fy atom {k:.10g}*(x-v_yarn_xc)
-        variable untwist_fx atom {k:.10g}*(y-v_yarn_yc)
-        variable untwist_fy atom {-k:.10g}*(x-v_yarn_xc)
-        fix twist_top {top} addforce v_twist_fx v_twist_fy 0
-        fix twist_bottom {bottom} addforce v_untwist_fx v_untwist_fy 0
-    """)
+    orthoradial_fixes(sim, "twist", top, bottom, f"{shear_coefficient(sim):.10g}")
 
 
 def _measure(sim):
@@ -360,6 +351,7 @@ class ForceSeparation(Stage):
         self.earlier_steps = 0
         self.probe_results: list[dict] = []
         self.fresh = True  # the next run chunk needs LAMMPS's setup
+        self.hold = twist_hold(p.twist_hold)
         self._fixes(sim)
         if self.phase == "probe":
             self._snapshot(sim, 0.0)
@@ -367,8 +359,6 @@ class ForceSeparation(Stage):
     def _fixes(self, sim):
         _set_friction(sim, sim.config.material.friction)
         _tension_fixes(sim)
-        if sim.config.protocol.twist_turns > 0:
-            _twist_fixes(sim)
         t0 = sim.beads.stretching_tension
         rate = self.rate / sim.beads.transit_time  # growth rate of ln t, 1/s
         sim.engine.command(f"""
@@ -377,6 +367,8 @@ class ForceSeparation(Stage):
             fix pull_A bottom_A addforce 0 0 v_minus_extra_tension
             fix pull_B top_B addforce 0 0 v_extra_tension
         """)
+        _set_axis(sim)
+        self.hold.apply(sim)
 
     def _snapshot(self, sim, ln_t):
         path = sim.directory / f".separate_probe_{len(self.snapshots)}.restart"

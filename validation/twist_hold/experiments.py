@@ -1,0 +1,212 @@
+"""Issue 12: why the amplification levels off at large H. One change at a time, at two
+saturated points, against the old protocol.
+
+    python validation/twist_hold/experiments.py run [VARIANT ...] [--jobs 2]
+    python validation/twist_hold/experiments.py table
+
+Each variant is a list of ``--set`` overrides on top of its point. Variants that change
+only the separation stage branch from one shared twisted yarn (the point's ``base``
+folder, after its twist stage: same bead positions, same contact history), so they
+differ in that one change only; the others are built and run from scratch. A variant is
+done when its folder's ``result.json`` says so; ``run`` skips done ones and resumes the
+others, so the campaign survives a stop. ``table`` reads every folder and writes
+``table.csv`` and ``table.md``: ln(T_M/T_0), theta and R after the twist and at t_M, the
+separation's cost in steps and wall time, and the loading at which a quarter and half of
+the fibres slid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+RUNS = HERE / "runs"
+
+#: The two saturated points of issue 12 (yarnmd 0.3's campaign settings: L/R = 60, l = d/2).
+POINTS = {
+    "N20_mu1": ["yarn.n_fibres=20", "material.friction=1.0", "protocol.twist_turns=3.02"],
+    "N40_mu05": ["yarn.n_fibres=40", "material.friction=0.5", "protocol.twist_turns=4.27"],
+}
+COMMON = ["yarn.length_over_radius=60", "yarn.bead_spacing=5e-4", "numerics.dump_interval=0",
+          "protocol.loading_schedule=\"constant\"", "numerics.calibrate_friction=false"]
+
+#: Config keys read only by the separation stage: a variant changing only these branches
+#: from the point's twisted yarn.
+SEPARATION_KEYS = {"protocol.loading_rate", "protocol.sliding_factor", "protocol.loading_schedule",
+                   "protocol.probe_loading_rate", "protocol.probe_margin", "protocol.twist_hold",
+                   "protocol.max_tension_ratio"}
+
+#: name: (point, overrides). "base" of each point is the old protocol (s fixed at t_0 r theta / L).
+VARIANTS = {
+    "N20_mu1/base": ("N20_mu1", []),
+    "N20_mu1/grips": ("N20_mu1", ["protocol.twist_hold=\"grips\""]),
+    "N20_mu1/tension": ("N20_mu1", ["protocol.twist_hold=\"tension\""]),
+    "N40_mu05/base": ("N40_mu05", []),
+    "N20_mu1/grips_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.01"]),
+    "N40_mu05/grips": ("N40_mu05", ["protocol.twist_hold=\"grips\""]),
+    "N20_mu1/tension_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"tension\"", "protocol.loading_rate=0.01"]),
+    "N20_mu1/rate_x0.5": ("N20_mu1", ["protocol.loading_rate=0.01"]),
+    "N20_mu1/prestrain1e-4": ("N20_mu1", ["protocol.prestrain=1e-4"]),
+    "N20_mu1/grips_prestrain1e-4": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.prestrain=1e-4"]),
+    "N40_mu05/tension": ("N40_mu05", ["protocol.twist_hold=\"tension\""]),
+    "N40_mu05/grips_rate_x0.5": ("N40_mu05", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.01"]),
+    "N20_mu1/rate_x2": ("N20_mu1", ["protocol.loading_rate=0.04"]),
+    "N20_mu1/grips_rate_x2": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.04"]),
+    "N20_mu1/grips_probe": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_schedule=\"probe\""]),
+    "N20_mu1/grips_spacing_d4": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "yarn.bead_spacing=2.5e-4"]),
+}
+
+
+def folder(name: str) -> Path:
+    return RUNS / name.replace("/", "__")
+
+
+def _yarnmd(*args: str) -> None:
+    exe = Path(sys.executable).with_name("yarnmd")
+    subprocess.run([str(exe), *args], check=True, stdout=subprocess.DEVNULL)
+
+
+def _done(path: Path) -> bool:
+    f = path / "result.json"
+    return f.exists() and json.loads(f.read_text()).get("status") == "done"
+
+
+def _sets(overrides) -> list[str]:
+    return [a for o in overrides for a in ("--set", o)]
+
+
+def _branch(base: Path, target: Path, overrides: list[str]) -> None:
+    """A copy of the base folder after its twist stage, with the separation overrides."""
+    tmp = target.with_name(target.name + ".branching")
+    shutil.rmtree(tmp, ignore_errors=True)
+    keep = {"config.toml", "build.json", "in.yarn", "settings.lmp", "yarn.data", "twist.restart",
+            "history_stretch.csv", "history_twist.csv", "twist_end.lammpstrj", "stretch_end.lammpstrj"}
+    tmp.mkdir(parents=True)
+    for f in base.iterdir():
+        if f.name in keep:
+            shutil.copy2(f, tmp / f.name)
+    state = json.loads((base / "state.json").read_text())
+    state["stages"] = {k: v for k, v in state["stages"].items() if k in ("stretch", "twist")}
+    state["order"] = [k for k in state["order"] if k in ("stretch", "twist")]
+    (tmp / "state.json").write_text(json.dumps(state))
+    config = (tmp / "config.toml").read_text()
+    for o in overrides:
+        key, value = o.split("=", 1)
+        section, field = key.split(".")
+        lines, inside, done = [], False, False
+        for line in config.splitlines():
+            if line.startswith("["):
+                inside = line.strip() == f"[{section}]"
+            if inside and line.split("=")[0].strip() == field:
+                line, done = f"{field} = {value}", True
+            lines.append(line)
+        if not done:
+            raise SystemExit(f"{key} not in the base config")
+        config = "\n".join(lines) + "\n"
+    (tmp / "config.toml").write_text(config)
+    tmp.rename(target)
+
+
+def _twisted(base: Path) -> bool:
+    state = base / "state.json"
+    return state.exists() and "twist" in json.loads(state.read_text())["stages"]
+
+
+def run_variant(name: str) -> str:
+    point, overrides = VARIANTS[name]
+    target = folder(name)
+    if _done(target):
+        return f"{name}: done"
+    if name.endswith("/base") or target.exists():
+        if not target.exists():
+            _yarnmd("build", "-o", str(target), *_sets(COMMON + POINTS[point]))
+    elif all(o.split("=")[0] in SEPARATION_KEYS for o in overrides):
+        base = folder(f"{point}/base")
+        while not _twisted(base):  # the base runs in another job: wait for its twist stage
+            if (base / "result.json").exists() and json.loads((base / "result.json").read_text()).get(
+                    "status") == "failed":
+                return f"{name}: {point}/base failed"
+            time.sleep(10)
+        _branch(base, target, overrides)
+    else:
+        _yarnmd("build", "-o", str(target), *_sets(COMMON + POINTS[point] + overrides))
+    try:
+        _yarnmd("run", str(target), "--quiet")
+    except subprocess.CalledProcessError:
+        return f"{name}: failed (see {target}/result.json)"
+    return f"{name}: done"
+
+
+def run(names: list[str], jobs: int) -> None:
+    """Run the variants in the order of VARIANTS (each point's base first), ``jobs`` at a time."""
+    names = names or list(VARIANTS)
+    with ThreadPoolExecutor(jobs) as pool:
+        for line in pool.map(run_variant, names):
+            print(line, flush=True)
+
+
+def _first(history: pd.DataFrame, fraction: float) -> float:
+    hit = history[history.sliding_fraction >= fraction]
+    return float(math.log(hit.t_over_t0.iloc[0])) if len(hit) else float("nan")
+
+
+def table() -> pd.DataFrame:
+    rows = []
+    for name, (point, overrides) in VARIANTS.items():
+        path = folder(name)
+        f = path / "result.json"
+        if not f.exists():
+            continue
+        r = json.loads(f.read_text())
+        row = {"variant": name, "change": " ".join(overrides) or "(old protocol)", "status": r.get("status")}
+        if r.get("status") == "done":
+            hist = pd.read_csv(path / "history_separate.csv")
+            quasi = hist[hist.phase == "quasi-static"] if "phase" in hist else hist
+            row.update({
+                "ln_TM_T0": r["ln_T_M_over_T0"], "eq2_ln": math.log(r["eq2_T_M_over_T0"]),
+                "eq6b_ln": math.log(r["eq6b_T_M_over_T0"]), "H": r["H"],
+                "theta_twist": r["theta"], "theta_t_M": r["theta_at_t_M"],
+                "R_twist_mm": 1e3 * r["R"], "R_t_M_mm": 1e3 * r["R_at_t_M"],
+                "ln_t_quarter_sliding": _first(quasi, 0.25), "ln_t_half_sliding": _first(quasi, 0.5),
+                "separate_steps": r["steps"]["separate"], "separate_wall_s": r["wall_time_s"]["separate"],
+            })
+        else:
+            row["error"] = r.get("error", "")
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    df.to_csv(HERE / "table.csv", index=False, float_format="%.5g")
+    cols = ["variant", "ln_TM_T0", "eq2_ln", "eq6b_ln", "H", "theta_twist", "theta_t_M", "R_twist_mm",
+            "R_t_M_mm", "ln_t_quarter_sliding", "separate_steps", "separate_wall_s"]
+    done = df[df.status == "done"][cols] if "ln_TM_T0" in df else df
+    (HERE / "table.md").write_text(done.to_markdown(index=False, floatfmt=".3g") + "\n")
+    return df
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("names", nargs="*")
+    r.add_argument("--jobs", type=int, default=2)
+    sub.add_parser("table")
+    a = ap.parse_args()
+    if a.cmd == "run":
+        unknown = [n for n in a.names if n not in VARIANTS]
+        if unknown:
+            raise SystemExit(f"unknown variants: {unknown}; known: {list(VARIANTS)}")
+        run(a.names, a.jobs)
+    table()
+
+
+if __name__ == "__main__":
+    main()

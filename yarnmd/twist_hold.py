@@ -1,0 +1,113 @@
+"""How the twist is held while the force separation loads the yarn (``protocol.twist_hold``).
+
+The twist stage leaves a yarn in equilibrium under the tension t_0 and the orthoradial
+force s = t_0 r theta / L on every fibre end: each end force points along its fibre's
+helix, tan(alpha) = s / t_0. The separation then raises the tension on the *pulled* ends
+(brush A's bottom ends, brush B's top ends) to t >> t_0. A fibre with no bending
+stiffness can only carry a force along itself, so what happens to the orthoradial part
+of the pulled ends' force decides whether the yarn keeps its twist:
+
+- ``"shear"``: s stays at t_0 r theta / L on every end (the paper's words, "keeping forces
+  t_0 and s applied", read literally). The pulled end's force tilts towards the axis,
+  tan(alpha) = s / t, and the torque on the yarn no longer grows with its tension:
+  the yarn untwists under load (at N = 20, mu_m = 1, 3 turns, theta fell from 18.8 to 14.0
+  rad by t_M) and the amplification levels off.
+- ``"tension"``: the pulled ends' s grows with their tension, s = t r theta / L, so their
+  end force keeps the direction it had after the twist (tan(alpha) = s / t unchanged); the
+  free ends keep t_0 and s. The torque grows with the load as a static helix needs.
+- ``"grips"``: the pulled ends are held in x and y and are free along z, where the
+  tension t pulls them, as the jaws of the paper's experiments hold the fibres; the free
+  ends keep t_0 and s. The grips give whatever orthoradial (and radial) force holds them.
+
+Each hold is one small object handed to :class:`yarnmd.stages.ForceSeparation`; it issues
+its fixes after the tension fixes (``apply``) and names what it issued (``fixes``), so a
+rollback can issue them again on a restarted engine.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def orthoradial_fixes(sim, prefix: str, top: str, bottom: str, coefficient: str) -> list[str]:
+    """Fixes adding s = coefficient * r on the ``top`` ends (+e_phi) and the ``bottom`` ends
+    (-e_phi), r measured from the yarn axis (v_yarn_xc, v_yarn_yc). ``coefficient`` is a
+    number or an equal-style LAMMPS expression, in N per m of radius. Returns the fix IDs."""
+    if sim.config.protocol.twist_turns == 0:
+        return []  # an untwisted yarn has no orthoradial forces (and pays for no variables)
+    k = coefficient
+    sim.engine.command(f"""
+        variable {prefix}_top_fx atom -({k})*(y-v_yarn_yc)
+        variable {prefix}_top_fy atom ({k})*(x-v_yarn_xc)
+        variable {prefix}_bottom_fx atom ({k})*(y-v_yarn_yc)
+        variable {prefix}_bottom_fy atom -({k})*(x-v_yarn_xc)
+        fix {prefix}_top {top} addforce v_{prefix}_top_fx v_{prefix}_top_fy 0
+        fix {prefix}_bottom {bottom} addforce v_{prefix}_bottom_fx v_{prefix}_bottom_fy 0
+    """)
+    return [f"{prefix}_top", f"{prefix}_bottom"]
+
+
+def shear_coefficient(sim) -> float:
+    """s / r at the tension t_0: t_0 theta / L (N per m), with the nominal twist theta and the
+    fibre length L, as the twist stage applies it."""
+    theta = 2 * math.pi * sim.config.protocol.twist_turns
+    return sim.beads.stretching_tension * theta / sim.geometry.length
+
+
+class TwistHold:
+    """The orthoradial forces, or constraints, on the fibre ends during a force separation.
+
+    ``apply(sim)`` issues them; it runs after the tension fixes, and after the variable
+    ``extra_tension`` (t - t_0 on the pulled ends, N) is defined.
+    """
+
+    name = ""
+
+    def apply(self, sim) -> list[str]:
+        raise NotImplementedError
+
+
+class EndShear(TwistHold):
+    """s = t_0 r theta / L on every end, whatever the tension (the paper's words)."""
+
+    name = "shear"
+
+    def apply(self, sim):
+        return orthoradial_fixes(sim, "twist", "top_ends", "bottom_ends", f"{shear_coefficient(sim):.10g}")
+
+
+class TensionShear(TwistHold):
+    """The pulled ends' s grows with their tension, s = (t / t_0) s_0; the free ends keep s_0."""
+
+    name = "tension"
+
+    def apply(self, sim):
+        k0 = shear_coefficient(sim)
+        t0 = sim.beads.stretching_tension
+        free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{k0:.10g}")
+        pulled = orthoradial_fixes(sim, "pulled_twist", "top_B", "bottom_A",
+                                   f"{k0:.10g}*(1+v_extra_tension/{t0:.10g})")
+        return free + pulled
+
+
+class Grips(TwistHold):
+    """The pulled ends are held in x and y, free along z; the free ends keep t_0 and s."""
+
+    name = "grips"
+
+    def apply(self, sim):
+        free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
+        sim.engine.command("""
+            group pulled_ends union bottom_A top_B
+            velocity pulled_ends set 0 0 NULL units box
+            fix grip_xy pulled_ends setforce 0 0 NULL
+        """)
+        return free + ["grip_xy"]
+
+
+HOLDS: dict[str, type[TwistHold]] = {h.name: h for h in (EndShear, TensionShear, Grips)}
+
+
+def twist_hold(name: str) -> TwistHold:
+    """The hold named by ``protocol.twist_hold``."""
+    return HOLDS[name]()
