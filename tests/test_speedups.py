@@ -40,7 +40,7 @@ def test_the_fast_contact_law_gives_the_same_amplification(pairs):
     assert fast == pytest.approx(ref, rel=0.05)
 
 
-def test_the_probe_schedule_gives_the_same_amplification_in_fewer_steps(pairs):
+def test_the_probe_schedule_gives_the_same_amplification_from_a_yarn_at_rest(pairs):
     ref, probe = pairs["reference"], pairs["probe"]
     assert probe["ln_T_M_over_T0"] == pytest.approx(ref["ln_T_M_over_T0"], rel=0.05)
     sep = probe["stages"]["separate"]
@@ -49,9 +49,12 @@ def test_the_probe_schedule_gives_the_same_amplification_in_fewer_steps(pairs):
     first, last = sep["probes"][0], sep["probes"][-1]
     assert first["rate"] == 0.2 and all(p["rate"] == 0.02 for p in sep["probes"][1:])
     assert sep["quasi_static_start_ln_t"] == last["restart_ln_t"] <= first["ln_t_separated"] - 0.6 + 1e-9
+    # the quasi-static loading started only once the yarn restarted from the probe's snapshot
+    # was at rest (every fibre slower than the creep speed), never from a moving yarn
+    assert sep["settles"] and sep["settles"][-1]["at_rest"]
+    assert all(not s["at_rest"] for s in sep["settles"][:-1])
     # t_M came from the slow loading, more than 0.1 above its start (else it went back again)
     assert probe["ln_T_M_over_T0"] >= sep["quasi_static_start_ln_t"] + 0.1 - 1e-9
-    assert probe["steps"]["separate"] < ref["steps"]["separate"]
 
 
 def test_the_probe_schedule_invents_no_amplification_without_twist(tmp_path):

@@ -213,10 +213,13 @@ def fit_twist_law(table: pd.DataFrame) -> TwistLawFit:
     n = len(x)
     sxx = float(np.sum(x * x))
     twisted = int(np.sum(x > TWISTED))
-    # untwisted runs constrain nothing: without a twisted run there is no alpha
+    # untwisted runs constrain nothing: without a twisted run there is no alpha. They add
+    # nothing to a slope through the origin either, but would shrink its standard error
+    # (more degrees of freedom for the same residuals): alpha's error counts twisted runs only.
     alpha = float(np.sum(x * y) / sxx) if twisted else float("nan")
-    if n >= 2 and twisted:
-        stderr = math.sqrt(float(np.sum((y - alpha * x) ** 2)) / (n - 1) / sxx)
+    if twisted >= 2:
+        tw = x > TWISTED
+        stderr = math.sqrt(float(np.sum((y[tw] - alpha * x[tw]) ** 2)) / (twisted - 1) / sxx)
     else:
         stderr = float("nan")
     rms = lambda r: float(np.sqrt(np.mean(np.square(r)))) if n else float("nan")  # noqa: E731

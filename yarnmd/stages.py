@@ -305,6 +305,11 @@ def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 #: 'probe' schedule: a restart snapshot of the probe every this much in ln t.
 PROBE_SNAPSHOT_SPACING = 0.1
+#: 'probe' schedule: the yarn restarted from a probe snapshot is at rest when every fibre's
+#: slip speed stays below the quasi-static creep speed for this many chunks ...
+SETTLE_CHUNKS = 2
+#: ... within this many transit times L/c, or the run goes back further.
+SETTLE_MAX_TRANSITS = 10.0
 
 
 class ForceSeparation(Stage):
@@ -333,6 +338,14 @@ class ForceSeparation(Stage):
       probe_margin. (N = 20, L/R = 60, mu_m = 1: the probe separated at 4.1, the loading
       from 3.5 and 2.9 separated at once, from 2.3 at 3.06; a constant rate gives 3.08.
       validation/speedups has the comparisons.)
+
+      A snapshot of the fast probe holds a moving yarn (slip speeds up to 8x the creep
+      speed, a kinetic energy 1e3 times that of a yarn at rest). So after going back, the
+      tension is first *held* at the snapshot's value (phase ``settle``) until every
+      fibre's slip speed is below the creep speed of the quasi-static loading on
+      SETTLE_CHUNKS successive chunks; only then does the quasi-static loading start and
+      count. A yarn that does not come to rest within SETTLE_MAX_TRANSITS, or whose brushes
+      separate under the held tension, goes back another probe_margin.
     """
 
     name = "separate"
@@ -350,6 +363,7 @@ class ForceSeparation(Stage):
         self.earlier_transits = 0.0  # probe time already spent before a rollback
         self.earlier_steps = 0
         self.probe_results: list[dict] = []
+        self.settles: list[dict] = []  # each hold after going back: ln t, how long, at rest or not
         self.fresh = True  # the next run chunk needs LAMMPS's setup
         self.hold = twist_hold(p.twist_hold)
         self._fixes(sim)
@@ -359,16 +373,22 @@ class ForceSeparation(Stage):
     def _fixes(self, sim):
         _set_friction(sim, sim.config.material.friction)
         _tension_fixes(sim)
-        t0 = sim.beads.stretching_tension
-        rate = self.rate / sim.beads.transit_time  # growth rate of ln t, 1/s
+        self._ramp(sim)
         sim.engine.command(f"""
-            variable extra_tension equal {t0:.10g}*(exp({self.ramp_ln:.17g}+{rate:.10g}*(time-{self.ramp_time:.17g}))-1)
             variable minus_extra_tension equal -v_extra_tension
             fix pull_A bottom_A addforce 0 0 v_minus_extra_tension
             fix pull_B top_B addforce 0 0 v_extra_tension
         """)
         _set_axis(sim)
         self.hold.apply(sim)
+
+    def _ramp(self, sim):
+        """(Re)define t - t_0 on the pulled ends: ln t = ramp_ln + rate (time - ramp_time),
+        held at ramp_ln while the yarn settles."""
+        t0 = sim.beads.stretching_tension
+        rate = 0.0 if self.phase == "settle" else self.rate / sim.beads.transit_time  # d ln t / dt, 1/s
+        sim.engine.command(f"variable extra_tension equal "
+                           f"{t0:.10g}*(exp({self.ramp_ln:.17g}+{rate:.10g}*(time-{self.ramp_time:.17g}))-1)")
 
     def _snapshot(self, sim, ln_t):
         path = sim.directory / f".separate_probe_{len(self.snapshots)}.restart"
@@ -387,7 +407,8 @@ class ForceSeparation(Stage):
         self.earlier_steps += sim.engine.step - self.start_step
         sim.restart_engine(snap["path"], self)
         self.start_time, self.start_step = sim.engine.time, sim.engine.step
-        self.phase, self.rate = "quasi-static", p.loading_rate
+        self.phase, self.rate = "settle", p.loading_rate
+        self.settle_start, self.rest_chunks = sim.engine.time, 0
         self.ramp_time, self.ramp_ln = snap["time"], snap["ln_t"]
         self.last_slips, self.last_time = snap["last_slips"].copy(), snap["last_time"]
         self.restart_snapshot = snap
@@ -430,6 +451,8 @@ class ForceSeparation(Stage):
                "broken_bonds": sim.broken_bonds(), "kinetic_energy": sim.engine.thermo("ke")}
         self.history.append(row)
         ln_t = math.log(t / t0)
+        if self.phase == "settle":
+            return self._settle(sim, speed, creep, row)
         if row["sliding_fraction"] >= 0.5:
             if self.phase == "probe":
                 self._rollback(sim, ln_t)
@@ -449,6 +472,24 @@ class ForceSeparation(Stage):
                              f"{row['sliding_fraction']:.0%} of fibres sliding")
         return False
 
+    def _settle(self, sim, speed, creep, row) -> bool:
+        """One chunk at the held tension after going back: start the quasi-static loading
+        once the yarn is at rest, or go back further if it does not come to rest."""
+        at_rest = bool(np.all(np.abs(speed) < creep))
+        self.rest_chunks = self.rest_chunks + 1 if at_rest else 0
+        waited = (sim.engine.time - self.settle_start) / sim.beads.transit_time
+        if self.rest_chunks >= SETTLE_CHUNKS:
+            self.settles.append({"ln_t": self.ramp_ln, "transits": waited, "at_rest": True})
+            self.phase, self.ramp_time = "quasi-static", sim.engine.time
+            self._ramp(sim)
+        elif row["sliding_fraction"] >= 0.5 or waited >= SETTLE_MAX_TRANSITS:
+            self.settles.append({"ln_t": self.ramp_ln, "transits": waited, "at_rest": False})
+            if self.ramp_ln <= 0:
+                raise StageError(f"stage separate: the yarn does not come to rest under t_0 within "
+                                 f"{SETTLE_MAX_TRANSITS:g} L/c after going back from the probe")
+            self._rollback(sim, self.ramp_ln)
+        return False
+
     def teardown(self, sim):
         t0 = sim.beads.stretching_tension
         tw = _measure(sim)
@@ -458,7 +499,7 @@ class ForceSeparation(Stage):
         return {"t0": t0, "t_M": self.t_M, "t_M_over_t0": self.t_M / t0, "T_0": sim.geometry.n_fibres * t0 / 2,
                 "T_M": sim.geometry.n_fibres * self.t_M / 2, "twist_at_t_M": tw.as_dict(),
                 "loading_schedule": sim.config.protocol.loading_schedule, "probes": self.probe_results,
-                "quasi_static_start_ln_t": self.ramp_ln, "broken_bonds": sim.broken_bonds(),
+                "quasi_static_start_ln_t": self.ramp_ln, "settles": self.settles, "broken_bonds": sim.broken_bonds(),
                 "steps": self.earlier_steps + sim.engine.step - self.start_step}
 
 

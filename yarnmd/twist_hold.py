@@ -33,8 +33,6 @@ def orthoradial_fixes(sim, prefix: str, top: str, bottom: str, coefficient: str)
     """Fixes adding s = coefficient * r on the ``top`` ends (+e_phi) and the ``bottom`` ends
     (-e_phi), r measured from the yarn axis (v_yarn_xc, v_yarn_yc). ``coefficient`` is a
     number or an equal-style LAMMPS expression, in N per m of radius. Returns the fix IDs."""
-    if sim.config.protocol.twist_turns == 0:
-        return []  # an untwisted yarn has no orthoradial forces (and pays for no variables)
     k = coefficient
     sim.engine.command(f"""
         variable {prefix}_top_fx atom -({k})*(y-v_yarn_yc)
@@ -45,6 +43,11 @@ def orthoradial_fixes(sim, prefix: str, top: str, bottom: str, coefficient: str)
         fix {prefix}_bottom {bottom} addforce v_{prefix}_bottom_fx v_{prefix}_bottom_fy 0
     """)
     return [f"{prefix}_top", f"{prefix}_bottom"]
+
+
+def twisted(sim) -> bool:
+    """False for an untwisted yarn: it gets no orthoradial forces (and pays for no variables)."""
+    return sim.config.protocol.twist_turns > 0
 
 
 def shear_coefficient(sim) -> float:
@@ -73,6 +76,8 @@ class EndShear(TwistHold):
     name = "shear"
 
     def apply(self, sim):
+        if not twisted(sim):
+            return []
         return orthoradial_fixes(sim, "twist", "top_ends", "bottom_ends", f"{shear_coefficient(sim):.10g}")
 
 
@@ -82,6 +87,8 @@ class TensionShear(TwistHold):
     name = "tension"
 
     def apply(self, sim):
+        if not twisted(sim):
+            return []
         k0 = shear_coefficient(sim)
         t0 = sim.beads.stretching_tension
         free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{k0:.10g}")
@@ -96,7 +103,8 @@ class Grips(TwistHold):
     name = "grips"
 
     def apply(self, sim):
-        free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
+        free = (orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
+                if twisted(sim) else [])
         sim.engine.command("""
             group pulled_ends union bottom_A top_B
             velocity pulled_ends set 0 0 NULL units box

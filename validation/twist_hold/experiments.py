@@ -54,17 +54,19 @@ VARIANTS = {
     "N40_mu05/base": ("N40_mu05", []),
     "N20_mu1/grips_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.01"]),
     "N40_mu05/grips": ("N40_mu05", ["protocol.twist_hold=\"grips\""]),
-    "N20_mu1/tension_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"tension\"", "protocol.loading_rate=0.01"]),
+    "N20_mu1/grips_probe": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_schedule=\"probe\""]),
     "N20_mu1/rate_x0.5": ("N20_mu1", ["protocol.loading_rate=0.01"]),
-    "N20_mu1/prestrain1e-4": ("N20_mu1", ["protocol.prestrain=1e-4"]),
     "N20_mu1/grips_prestrain1e-4": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.prestrain=1e-4"]),
+    "N20_mu1/grips_rate_x2": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.04"]),
+    "N20_mu1/tension_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"tension\"", "protocol.loading_rate=0.01"]),
+    "N20_mu1/prestrain1e-4": ("N20_mu1", ["protocol.prestrain=1e-4"]),
+    # not run yet (each costs 15 to 30 min on one core here)
     "N40_mu05/tension": ("N40_mu05", ["protocol.twist_hold=\"tension\""]),
     "N40_mu05/grips_rate_x0.5": ("N40_mu05", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.01"]),
-    "N20_mu1/rate_x2": ("N20_mu1", ["protocol.loading_rate=0.04"]),
-    "N20_mu1/grips_rate_x2": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.04"]),
-    "N20_mu1/grips_probe": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_schedule=\"probe\""]),
     "N20_mu1/grips_spacing_d4": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "yarn.bead_spacing=2.5e-4"]),
 }
+#: The variants ``run`` runs when none are named (the rest are run by name).
+DEFAULT_RUN = list(VARIANTS)[:12]
 
 
 def folder(name: str) -> Path:
@@ -149,7 +151,7 @@ def run_variant(name: str) -> str:
 
 def run(names: list[str], jobs: int) -> None:
     """Run the variants in the order of VARIANTS (each point's base first), ``jobs`` at a time."""
-    names = names or list(VARIANTS)
+    names = names or DEFAULT_RUN
     with ThreadPoolExecutor(jobs) as pool:
         for line in pool.map(run_variant, names):
             print(line, flush=True)
