@@ -11,9 +11,11 @@
    With ``protocol.twist_control = "clamps"`` the ends are instead held at their height
    and turned by +-theta/2 (the yarn keeps its length, so its fibres stretch).
 3. Separation, either
-   - :class:`ForceSeparation` (the paper's simulations): keeping t_0 and s, the tension on
-     the bottom ends of brush A and the top ends of brush B grows exponentially,
-     t = t_0 exp(rate * time / (L/c)), until the brushes separate; or
+   - :class:`ForceSeparation` (the paper's simulations): the free ends keep t_0 and s, the
+     tension on the bottom ends of brush A and the top ends of brush B grows exponentially,
+     t = t_0 exp(rate * time / (L/c)), until the brushes separate; how those pulled ends
+     hold the twist meanwhile is a :class:`yarnmd.twist_hold.TwistHold`
+     (``protocol.twist_hold``: grips, or an orthoradial force s fixed or growing with t); or
    - :class:`DisplacementSeparation` (the paper's experiments): those ends become grips
      moving apart at constant speed; the grip force is recorded and T_M is its peak
      (averaged over 2 L/c). A staple yarn (``yarn.fibres = "staple"``) separates this

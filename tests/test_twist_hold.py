@@ -1,0 +1,58 @@
+"""How the twist is held under load (protocol.twist_hold), on the 4-fibre yarn (360 beads).
+
+With the orthoradial end force s fixed at t_0 r theta / L while the pulled ends go to t,
+a static helix must flatten: the yarn untwists under load and amplifies less. Grips on
+the pulled ends (held in x, y) keep the twist, and so does an s that grows with t.
+"""
+
+import pytest
+
+from yarnmd.build import build
+from yarnmd.config import load_config
+from yarnmd.simulation import run
+
+pytestmark = pytest.mark.lammps
+
+TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "numerics.dump_interval=0",
+        "numerics.calibrate_friction=false", "protocol.loading_schedule=constant"]
+
+
+def _run(tmp, name, *overrides):
+    return run(build(load_config(overrides=TINY + list(overrides)), tmp / name).directory, quiet=True)
+
+
+@pytest.fixture(scope="module")
+def holds(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("holds")
+    return {h: _run(tmp, h, "protocol.twist_turns=1", f"protocol.twist_hold={h}")
+            for h in ("shear", "tension", "grips")}
+
+
+def _kept(r):
+    return r["theta_at_t_M"] / r["theta"]
+
+
+def test_a_fixed_end_shear_lets_the_yarn_untwist_under_load(holds):
+    # measured: theta at t_M is 0.914 of theta after the twist (ln T_M/T_0 = 0.71)
+    assert _kept(holds["shear"]) < 0.95
+
+
+@pytest.mark.parametrize("hold", ["grips", "tension"])
+def test_grips_and_a_shear_growing_with_tension_keep_the_twist(holds, hold):
+    # measured: 0.998 (grips) and 0.989 (tension)
+    assert _kept(holds[hold]) > 0.98
+    # the same twisted yarn, kept twisted, amplifies more: ln 1.00 and 0.96 against 0.71
+    assert holds[hold]["ln_T_M_over_T0"] > 1.2 * holds["shear"]["ln_T_M_over_T0"]
+
+
+def test_the_three_holds_start_from_the_same_twisted_yarn(holds):
+    thetas = {h: r["theta"] for h, r in holds.items()}
+    assert len(set(thetas.values())) == 1, thetas
+
+
+@pytest.mark.parametrize("overrides", [["protocol.twist_turns=0"], ["protocol.twist_turns=1", "material.friction=0"]],
+                         ids=["untwisted", "frictionless"])
+def test_grips_invent_no_amplification(tmp_path, overrides):
+    # measured: 1.06 (untwisted; the chunk granularity of the detection) and 1.02 (no friction)
+    r = _run(tmp_path, "g", "protocol.twist_hold=grips", *overrides)
+    assert r["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
