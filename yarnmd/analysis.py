@@ -127,7 +127,7 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     row = {
         "run": str(folder), "yarnmd": result.get("versions", {}).get("yarnmd"),
         "fibres": "staple" if staple else "continuous", **_numerics_used(raw_config),
-        "separation": cfg.protocol.separation, "N": n, "L": L, "R": R, "L_over_R": L / R,
+        "separation": cfg.protocol.separation, "loading_rate": cfg.protocol.loading_rate, "N": n, "L": L, "R": R, "L_over_R": L / R,
         "L_over_R_nominal": cfg.yarn.yarn_length / cfg.yarn.radius,
         "mu_m": mu_m, "mu_eff_chain": cal.get("effective", float("nan")),
         "theta": theta, "theta_spread": twist.twist_spread, "theta_turns": theta / (2 * math.pi),
@@ -196,13 +196,15 @@ class TwistLawFit:
 
 
 #: What yarnmd 0.1.0 ran with before the config had these fields.
-_BEFORE_THE_FIELD = {("numerics", "contact_model"): "granular", ("protocol", "loading_schedule"): "constant"}
+_BEFORE_THE_FIELD = {("numerics", "contact_model"): "granular", ("protocol", "loading_schedule"): "constant",
+                     ("protocol", "twist_hold"): "shear"}
 
 
 def _numerics_used(raw_config: dict) -> dict:
-    """The contact law and loading schedule a run used, from its config.toml as read; a
-    config written by yarnmd 0.1.0 has neither field and ran pair_style granular at a
-    constant loading rate."""
+    """The contact law, loading schedule and twist hold a run used, from its config.toml as
+    read; a config written by yarnmd 0.1.0 has none of these fields and ran pair_style
+    granular at a constant loading rate, and one before 0.4.0 held the twist by a fixed end
+    shear."""
     return {key: raw_config.get(section, {}).get(key, legacy) for (section, key), legacy in _BEFORE_THE_FIELD.items()}
 
 

@@ -1,0 +1,80 @@
+"""The fig. 2(c) campaign with the twist held (issue 12): per-series fits and the checks.
+
+    python validation/fig2c/summarize.py
+
+Analyses every finished point under runs/points/ (yarnmd analyze into analysis/), then
+writes summary.json and series_table.md: alpha per (N, mu_m) series from the twisted runs
+at the base loading rate (ln(T_M/T_0) = alpha mu_m theta^2 R / L, theta and R measured
+after the twist), against the paper's 0.85; the quasi-static check (half the loading rate
+at the largest twist of a series); zero twist and zero friction. Every number quoted in
+RESULTS.md comes from here.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from yarnmd.analysis import PAPER_ALPHA, Analysis, fit_twist_law
+
+HERE = Path(__file__).resolve().parent
+BASE_RATE = 0.02
+
+
+def main():
+    a = Analysis([HERE / "runs" / "points" / "*"]).compute()
+    a.write(HERE / "analysis")
+    table = a.table
+    base = table[np.isclose(table["loading_rate"], BASE_RATE) & np.isclose(table["L_over_R_nominal"], 60)
+                 & (table["mu_m"] > 0)]
+    series = {}
+    for (n, mu), rows in base.groupby(["N", "mu_m"]):
+        fit = fit_twist_law(rows)
+        series[f"N={n}, mu_m={mu:g}"] = {**fit.as_dict(), "points": len(rows),
+                                          "H_max": float(rows["H"].max()),
+                                          "ln_max": float(rows["ln_T_M_over_T0"].max())}
+    overall = fit_twist_law(base).as_dict() if len(base) else None
+    # the quasi-static check: each slower run against the same point at the base rate
+    rate_checks = []
+    for _, slow in table[table["loading_rate"] < BASE_RATE].iterrows():
+        same = base[(base["N"] == slow["N"]) & np.isclose(base["mu_m"], slow["mu_m"])
+                    & np.isclose(base["theta_nominal"], slow["theta_nominal"])]
+        if len(same):
+            ref = same.iloc[0]
+            rate_checks.append({"N": int(slow["N"]), "mu_m": float(slow["mu_m"]),
+                                "turns_nominal": float(slow["theta_nominal"] / (2 * math.pi)), "H": float(ref["H"]),
+                                "loading_rate": float(slow["loading_rate"]),
+                                "ln_base": float(ref["ln_T_M_over_T0"]), "ln_slow": float(slow["ln_T_M_over_T0"]),
+                                "change": float(slow["ln_T_M_over_T0"] / ref["ln_T_M_over_T0"] - 1)})
+    untwisted = table[table["theta_nominal"] == 0][["N", "mu_m", "T_M_over_T0"]].to_dict("records")
+    frictionless = table[table["mu_m"] == 0][["N", "theta_turns", "T_M_over_T0"]].to_dict("records")
+    summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "rate_checks": rate_checks,
+               "untwisted": untwisted, "frictionless": frictionless,
+               "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
+    (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    lines = ["| series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | rms vs eq. 6b |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    rows = list(series.items())
+    if overall:
+        rows.append(("all, L/R = 60", {**overall, "H_max": float(base["H"].max()),
+                                       "ln_max": float(base["ln_T_M_over_T0"].max())}))
+    for name, f in rows:
+        lines.append(f"| {name} | {f['n_twisted']} | {f['H_max']:.2f} | {f['ln_max']:.2f} | {f['alpha']:.3f} | "
+                     f"{f['alpha_stderr']:.3f} | {f['alpha_over_paper']:.0%} | {f['rms_residual_eq2']:.2f} | "
+                     f"{f['rms_residual_eq6b']:.2f} |")
+    lines += ["", "| quasi-static check | H | ln at rate 0.02 | ln at half the rate | change |", "|---|---|---|---|---|"]
+    for c in rate_checks:
+        lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['H']:.2f} | "
+                     f"{c['ln_base']:.3f} | {c['ln_slow']:.3f} | {c['change']:+.1%} |")
+    lines += ["", "| no amplification expected | T_M/T_0 |", "|---|---|"]
+    lines += [f"| untwisted, N={u['N']}, mu_m={u['mu_m']:g} | {u['T_M_over_T0']:.3f} |" for u in untwisted]
+    lines += [f"| no friction, N={u['N']}, {u['theta_turns']:.2f} turns | {u['T_M_over_T0']:.3f} |" for u in frictionless]
+    (HERE / "series_table.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
