@@ -86,7 +86,7 @@ def runs(tmp_path_factory):
     from yarnmd.simulation import run
 
     tmp = tmp_path_factory.mktemp("analyze")
-    tiny = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "numerics.dump_interval=0",
+    tiny = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e-4", "numerics.dump_interval=0",
             "numerics.calibrate_friction=false"]
     for name, extra in (("twisted", ["protocol.twist_turns=1"]), ("straight", ["protocol.twist_turns=0"])):
         run(build(load_config(overrides=tiny + extra), tmp / "runs" / name).directory, quiet=True)

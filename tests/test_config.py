@@ -11,12 +11,13 @@ from yarnmd.config import Config, load_config
 from yarnmd.errors import ConfigError, ConfigFileError
 
 
-def test_defaults_describe_a_small_yarn():
+def test_defaults_describe_a_small_yarn_inside_the_papers_range():
     cfg = Config()
     beads_per_fibre = cfg.yarn.yarn_length / cfg.yarn.bead_spacing + 1
     n_beads = cfg.yarn.n_fibres * beads_per_fibre
     assert 1000 < n_beads < 5000
-    assert cfg.yarn.radius == pytest.approx(cfg.yarn.fibre_radius * math.sqrt(10 / 0.8))
+    assert cfg.yarn.n_fibres >= 20  # inside the paper's range (N = 20, 40, 100)
+    assert cfg.yarn.radius == pytest.approx(cfg.yarn.fibre_radius * math.sqrt(20 / 0.8))
 
 
 def test_printed_config_reads_back_to_the_same_config(tmp_path):
@@ -31,7 +32,7 @@ def test_config_command_prints_every_field_with_a_comment(capsys):
     out = capsys.readouterr().out
     for section in ("[yarn]", "[material]", "[protocol]", "[numerics]"):
         assert section in out
-    assert "n_fibres = 10" in out and "# number of fibres" in out
+    assert "n_fibres = 20" in out and "# number of fibres" in out
     assert "SI" in out
 
 

@@ -13,7 +13,7 @@ from yarnmd.simulation import run
 
 pytestmark = pytest.mark.lammps
 
-TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "numerics.dump_interval=0",
+TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e-4", "numerics.dump_interval=0",
         "numerics.calibrate_friction=false", "protocol.loading_schedule=constant"]
 
 

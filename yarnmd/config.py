@@ -3,7 +3,8 @@
 Units are SI throughout (m, kg, s, N, Pa), as in LAMMPS ``units si``; dimensionless
 quantities say so. A config comes from a TOML file with the sections ``[yarn]``,
 ``[material]``, ``[protocol]`` and ``[numerics]``; every field has a default, and with no
-file at all the defaults describe a small yarn (about 3,000 beads) that runs in minutes.
+file at all the defaults describe a small yarn inside the paper's range (N = 20, about
+4,000 beads) that runs in about a minute.
 
 Every bad value is refused with a :class:`~yarnmd.errors.ConfigError` whose one-line
 message names the field, the value and what is allowed. Unknown keys are refused too:
@@ -132,14 +133,15 @@ class Yarn(_Section):
     """
 
     _name = "yarn"
-    n_fibres: int = _param(10, "number of fibres N in a cross-section; brushes A and B (or the rising and descending fibres of a staple yarn) have N/2 each", "", _even_at_least_two)
+    n_fibres: int = _param(20, "number of fibres N in a cross-section; brushes A and B (or the rising and descending fibres of a staple yarn) have N/2 each", "", _even_at_least_two)
     fibre_diameter: float = _param(1.0e-3, "fibre (and bead) diameter d", "m", _positive)
     packing_fraction: float = _param(0.8, "packing fraction phi = N a^2 / R^2 (the paper uses 0.80)", "",
                                      _between(0.0, 0.9069, hi_open=False))
     length_over_radius: float = _param(40.0, "yarn length over radius L/R (the paper uses 60)", "", _positive)
     length: float | None = _param(None, "yarn length L; overrides length_over_radius when set", "m",
                                   _positive, kind=float, optional=True)
-    bead_spacing: float = _param(2.5e-4, "distance l between bead centres along a fibre", "m", _positive)
+    bead_spacing: float = _param(5.0e-4, "distance l between bead centres along a fibre (d/2 by default: the "
+                                 "chain friction is then 1.02 mu_m; d/4 costs 4x more)", "m", _positive)
     seed: int = _param(1, "seed of the random packing, brush assignment and bead phases", "", _non_negative)
     fibres: str | None = _param(None, "'continuous' (unset): N fibres of length L in two brushes (the paper's "
                                 "simulations); 'staple': fibres of length Lf = L whose ends are spread uniformly "
@@ -236,7 +238,7 @@ class Protocol(_Section):
                                    "there", "", _one_of("constant", "probe"))
     probe_loading_rate: float = _param(0.2, "force mode, 'probe' schedule: loading rate of the probe",
                                        "1 / (L/c)", _positive)
-    twist_hold: str = _param("shear", "force mode: how the twist is held while the tension t rises on the pulled ends "
+    twist_hold: str = _param("grips", "force mode: how the twist is held while the tension t rises on the pulled ends "
                              "(yarnmd.twist_hold): 'shear': s = t_0 r theta / L on every end (the paper's words); "
                              "'tension': the pulled ends' s grows as t r theta / L, so their force keeps its "
                              "direction along the helix; 'grips': the pulled ends are held in x, y and free "
