@@ -51,8 +51,11 @@ def test_the_probe_schedule_gives_the_same_amplification_from_a_yarn_at_rest(pai
     assert sep["quasi_static_start_ln_t"] == last["restart_ln_t"] <= first["ln_t_separated"] - 0.6 + 1e-9
     # the quasi-static loading started only once the yarn restarted from the probe's snapshot
     # was at rest (every fibre slower than the creep speed), never from a moving yarn
-    assert sep["settles"] and sep["settles"][-1]["at_rest"]
+    # (going back to t_0 restarts from the twisted yarn itself, which needs no settling)
+    final_hold = [s for s in sep["settles"] if s["ln_t"] == sep["quasi_static_start_ln_t"]]
+    assert sep["quasi_static_start_ln_t"] == 0 or (final_hold and final_hold[-1]["at_rest"])
     assert all(not s["at_rest"] for s in sep["settles"][:-1])
+    assert sep["settles"], "the test yarn should go back to a snapshot above t_0 and hold there"
     # t_M came from the slow loading, more than 0.1 above its start (else it went back again)
     assert probe["ln_T_M_over_T0"] >= sep["quasi_static_start_ln_t"] + 0.1 - 1e-9
 

@@ -120,6 +120,13 @@ def run_run(args) -> int:
     else:
         predicted = f"eq. 2 predicts T_M/T_0 = {r['eq2_T_M_over_T0']:.4g}, eq. 6b {r['eq6b_T_M_over_T0']:.4g}"
     print(f"  H = {r['H']:.3g} (mu = 1.13 mu_m; {r['H_mu_m']:.3g} with mu_m): {predicted}")
+    staple = r.get("fibres") == "staple"
+    law = r.get("eq7b_T_M_over_T0" if staple else "eq2_T_M_over_T0")
+    if law and law > 1 and r["T_M_over_T0"] > 0:
+        line = f"  ln(T_M/T_0) is {r['ln_T_M_over_T0'] / math.log(law):.0%} of {'eq. 7b' if staple else 'eq. 2'}'s"
+        if r.get("theta_at_t_M") and r["theta"] > 0:
+            line += f"; the twist at t_M is {r['theta_at_t_M'] / r['theta']:.0%} of the twist after the twist stage"
+        print(line)
     cal = r.get("friction_calibration")
     if cal:
         print("  bead-chain friction: " + ", ".join(

@@ -347,7 +347,8 @@ class ForceSeparation(Stage):
       fibre's slip speed is below the creep speed of the quasi-static loading on
       SETTLE_CHUNKS successive chunks; only then does the quasi-static loading start and
       count. A yarn that does not come to rest within SETTLE_MAX_TRANSITS, or whose brushes
-      separate under the held tension, goes back another probe_margin.
+      separate under the held tension, goes back another probe_margin. Going back to the
+      first snapshot (t_0) needs no settling: it is the yarn the twist stage left.
     """
 
     name = "separate"
@@ -409,7 +410,10 @@ class ForceSeparation(Stage):
         self.earlier_steps += sim.engine.step - self.start_step
         sim.restart_engine(snap["path"], self)
         self.start_time, self.start_step = sim.engine.time, sim.engine.step
-        self.phase, self.rate = "settle", p.loading_rate
+        # The first snapshot is the yarn as the twist stage left it, the state a constant
+        # schedule starts from: it needs no settling (and a frictionless yarn, which nothing
+        # brings to rest, could not settle).
+        self.phase, self.rate = ("settle" if snap is not self.snapshots[0] else "quasi-static"), p.loading_rate
         self.settle_start, self.rest_chunks = sim.engine.time, 0
         self.ramp_time, self.ramp_ln = snap["time"], snap["ln_t"]
         self.last_slips, self.last_time = snap["last_slips"].copy(), snap["last_time"]
@@ -486,9 +490,6 @@ class ForceSeparation(Stage):
             self._ramp(sim)
         elif row["sliding_fraction"] >= 0.5 or waited >= SETTLE_MAX_TRANSITS:
             self.settles.append({"ln_t": self.ramp_ln, "transits": waited, "at_rest": False})
-            if self.ramp_ln <= 0:
-                raise StageError(f"stage separate: the yarn does not come to rest under t_0 within "
-                                 f"{SETTLE_MAX_TRANSITS:g} L/c after going back from the probe")
             self._rollback(sim, self.ramp_ln)
         return False
 
