@@ -159,3 +159,14 @@ def test_a_stretched_fibre_has_the_axial_stiffness_e_pi_a2(in_tmp):
     # the end beads carry the load; the spans between them measure the strain
     strain = ((z[top] - z[bottom]) / (z0[top] - z0[bottom]) - 1.0).mean()
     assert strain == pytest.approx(cfg.protocol.prestrain, rel=0.02)
+
+
+def test_lammps_path_quotes_what_lammps_would_split_and_refuses_what_no_quote_saves():
+    from yarnmd.engine import EngineError, lammps_path
+
+    assert lammps_path("yarn.data") == "yarn.data"
+    assert lammps_path("r é"[:2] + "x #$y") == '"r x #$y"'
+    assert lammps_path('say "hi"!') == '"""say "hi"!"""'
+    for name in ("ü.restart", "a*b.restart", "a%b.lammpstrj", 'ends in "'):
+        with pytest.raises(EngineError, match="LAMMPS cannot take the file name"):
+            lammps_path(name)

@@ -97,6 +97,27 @@ def test_a_run_killed_during_a_stage_resumes_from_the_last_stage_and_agrees(tmp_
     json.loads((b.directory / RESULT_FILE).read_text())  # complete, valid JSON
 
 
+def test_a_run_folder_with_a_space_and_a_non_ascii_letter_runs(tmp_path, monkeypatch):
+    from yarnmd.cli import main
+
+    reference = _run(tmp_path, "plain", "protocol.twist_turns=1", "numerics.dump_interval=2")
+    # a relative -o from a working directory whose path holds a space and a non-ASCII letter
+    here = tmp_path / "ya rn ü"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    sets = [a for o in TINY + ["protocol.twist_turns=1", "numerics.dump_interval=2"] for a in ("--set", o)]
+    assert main(["run", "-o", "r é #$x", "--quiet", *sets]) == 0
+    folder = here / "r é #$x"
+    r = json.loads((folder / RESULT_FILE).read_text())
+    assert r["status"] == "done"
+    # the same yarn as in a plain folder, and every file LAMMPS wrote is where it belongs
+    assert r["T_M_over_T0"] == pytest.approx(reference["T_M_over_T0"], rel=1e-9)
+    for name in ("log.lammps", "separate.restart", "twist.lammpstrj", "separate_end.lammpstrj"):
+        assert (folder / name).stat().st_size > 0, name
+    assert "on 1 procs" in (folder / "log.lammps").read_text()
+    assert sorted(p.name for p in here.iterdir()) == ["r é #$x"]
+
+
 def test_a_folder_in_use_is_refused(tmp_path):
     b = build(load_config(overrides=TINY), tmp_path / "busy")
     with FolderLock(b.directory.absolute()):

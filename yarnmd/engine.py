@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import shutil
 import sys
 from functools import cache
@@ -21,6 +22,30 @@ from .errors import YarnmdError
 
 class EngineError(YarnmdError):
     """LAMMPS could not be loaded or failed; the message names the stage and the cause."""
+
+
+_PLAIN_WORD = re.compile(r"[A-Za-z0-9_./+,=@-]+")
+
+
+def lammps_path(path) -> str:
+    """``path`` as one word of a LAMMPS command: bare if plain, else in double quotes (triple
+    quotes if it holds one), in which LAMMPS splits no words at spaces and reads no ``#`` as
+    a comment nor ``$`` as a variable.
+
+    What no quoting makes safe is refused: LAMMPS's input reader drops bytes of non-ASCII
+    letters, and reads ``*`` and ``%`` in restart and dump file names as the step and the
+    processor. :class:`Engine` therefore names files relative to the run folder it runs in
+    (:meth:`Engine.quoted`), so the folder's own path never reaches LAMMPS.
+    """
+    text = str(path)
+    if _PLAIN_WORD.fullmatch(text):
+        return text
+    bad = [c for c in text if c in "*%\n\r\0" or not c.isascii()]
+    if '"""' in text or text.endswith('"'):
+        bad.append('"')
+    if bad:
+        raise EngineError(f"LAMMPS cannot take the file name {text!r}: it holds {bad[0]!r}")
+    return f'"""{text}"""' if '"' in text else f'"{text}"'
 
 
 def _libmpi_candidates() -> list[Path]:
@@ -86,7 +111,8 @@ def child_environment() -> dict:
 class Engine:
     """One LAMMPS instance driving a run folder, with errors that name the stage.
 
-    Every LAMMPS command goes through :meth:`command`, which turns LAMMPS's bare
+    Every LAMMPS command goes through :meth:`command`, which runs it in the run folder (so
+    that files are named relative to it, see :func:`lammps_path`) and turns LAMMPS's bare
     ``Exception("ERROR: ...")`` into an :class:`EngineError` naming the stage, the cause
     and the command. Per-atom arrays come from :meth:`gather`, which collects all atoms
     on every rank in atom-ID order, so each rank takes the same decisions.
@@ -99,15 +125,29 @@ class Engine:
         self.stage = "setup"
         self.rank = self.lmp.extract_setting("world_rank")
         self.nprocs = self.lmp.extract_setting("world_size")
-        log = self.directory / "log.lammps"
-        self.command(f"log {log}" + (" append" if log_append else ""))
+        self.command("log log.lammps" + (" append" if log_append else ""))
+
+    def quoted(self, path) -> str:
+        """``path`` as one word of a command: relative to the run folder when inside it."""
+        path = Path(path)
+        if path.is_absolute() and path.is_relative_to(self.directory):
+            path = path.relative_to(self.directory)
+        return lammps_path(path)
 
     @property
     def is_root(self) -> bool:
         return self.rank == 0
 
     def command(self, text: str) -> None:
-        """Issue one or more LAMMPS commands (newline separated)."""
+        """Issue one or more LAMMPS commands (newline separated), in the run folder."""
+        cwd = os.getcwd()
+        os.chdir(self.directory)
+        try:
+            self._commands(text)
+        finally:
+            os.chdir(cwd)
+
+    def _commands(self, text: str) -> None:
         for line in text.strip().splitlines():
             line = line.strip()
             if not line or line.startswith("#"):
@@ -126,13 +166,7 @@ class Engine:
     def file(self, path) -> None:
         """Issue the commands of an input file, line by line, from the run folder."""
         text = Path(path).read_text()
-        joined = text.replace("&\n", " ")
-        cwd = os.getcwd()
-        os.chdir(self.directory)
-        try:
-            self.command(joined)
-        finally:
-            os.chdir(cwd)
+        self.command(text.replace("&\n", " "))
 
     def run(self, steps: int, setup: bool = False) -> None:
         """Run ``steps`` steps as a chunk of a longer run.

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from .beads import BeadModel, hertz_mindlin_stiffness
 from .config import Config
+from .engine import lammps_path
 from .geometry import YarnGeometry
 
 SYSTEM_TEMPLATE = "in.yarn.lmp"
@@ -113,7 +114,7 @@ def _values(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: st
     integrator, note = INTEGRATORS[cfg.numerics.bead_rotation]
     return {
         "yarnmd_version": __version__, "n_fibres": geometry.n_fibres, "n_beads": geometry.n_beads,
-        "data_file": data_file, "settings_file": settings_file,
+        "data_file": lammps_path(data_file), "settings_file": lammps_path(settings_file),
         "integrator": integrator, "bead_rotation_note": note,
         "contact_model": cfg.numerics.contact_model,
         "contact_commands": contact_commands(cfg, beads),

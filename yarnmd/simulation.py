@@ -221,7 +221,7 @@ class Simulation:
             engine.file(self.directory / INPUT_FILE)
         else:
             engine.command("processors 1 1 *")
-            engine.command(f"read_restart {restart or self.directory / (previous + '.restart')}")
+            engine.command(f"read_restart {engine.quoted(restart or previous + '.restart')}")
             engine.file(self.directory / SETTINGS_FILE)
         engine.command("thermo_style custom step time ke pe\nthermo_modify norm no lost error")
         # bond tensions for the stage-end bond dump; computed only when dumped
@@ -274,18 +274,18 @@ class Simulation:
             engine.command(f"undump traj_{stage.name}")
         end_dump = self.directory / f"{stage.name}_end.lammpstrj"
         partial = end_dump.with_name(f".{end_dump.name}.partial")
-        engine.command(f"write_dump all custom {partial} id mol type xu yu zu fx fy fz "
+        engine.command(f"write_dump all custom {engine.quoted(partial)} id mol type xu yu zu fx fy fz "
                        "modify sort id format float %.12g")
         # bond tensions (bond/local force is minus the tension) for the tension profiles
         bonds_dump = self.directory / f"{stage.name}_end_bonds.dump"
         bonds_partial = bonds_dump.with_name(f".{bonds_dump.name}.partial")
         engine.command(f"""
-            write_dump all local {bonds_partial} index c_bond_atoms[1] c_bond_atoms[2] c_bond_force[1] c_bond_force[2] modify format float %.12g
+            write_dump all local {engine.quoted(bonds_partial)} index c_bond_atoms[1] c_bond_atoms[2] c_bond_force[1] c_bond_force[2] modify format float %.12g
         """)
         if engine.is_root:
             os.replace(partial, end_dump)  # a kill never leaves a truncated final frame
             os.replace(bonds_partial, bonds_dump)
-        engine.command(f"write_restart {self.directory / (stage.name + '.restart')}")
+        engine.command(f"write_restart {engine.quoted(stage.name + '.restart')}")
         state.mark_done(stage.name, results)
         engine.close()
 
@@ -295,7 +295,7 @@ class Simulation:
         if self._dumping:
             every = max(1, round(interval * self.beads.transit_time / self.beads.timestep))
             self.engine.command(f"dump traj_{stage.name} all custom {every} "
-                                f"{self.directory / (stage.name + '.lammpstrj')} id mol type xu yu zu fx fy fz\n"
+                                f"{self.engine.quoted(stage.name + '.lammpstrj')} id mol type xu yu zu fx fy fz\n"
                                 f"dump_modify traj_{stage.name} sort id format float %.12g")
 
     def _expected_transits(self, stage: Stage) -> float:

@@ -394,7 +394,7 @@ class ForceSeparation(Stage):
 
     def _snapshot(self, sim, ln_t):
         path = sim.directory / f".separate_probe_{len(self.snapshots)}.restart"
-        sim.engine.command(f"write_restart {path}")
+        sim.engine.command(f"write_restart {sim.engine.quoted(path)}")
         self.snapshots.append({"ln_t": ln_t, "time": sim.engine.time, "step": sim.engine.step, "path": path,
                                "last_slips": self.last_slips.copy(), "last_time": self.last_time})
 
