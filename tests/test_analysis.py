@@ -90,7 +90,7 @@ def runs(tmp_path_factory):
             "numerics.calibrate_friction=false"]
     for name, extra in (("twisted", ["protocol.twist_turns=1"]), ("straight", ["protocol.twist_turns=0"])):
         run(build(load_config(overrides=tiny + extra), tmp / "runs" / name).directory, quiet=True)
-    failed = build(load_config(overrides=tiny + ["numerics.timestep=2e-6"]), tmp / "runs" / "failed")
+    failed = build(load_config(overrides=tiny + ["numerics.timestep=3e-7"]), tmp / "runs" / "failed")
     with pytest.raises(Exception):
         run(failed.directory, quiet=True)
     build(load_config(overrides=tiny), tmp / "runs" / "unfinished")

@@ -79,6 +79,9 @@ BAD = [
     ("protocol.prestrain=0.5", "protocol.prestrain", "(0.0, 0.1)"),
     ("numerics.mpi_ranks=0", "numerics.mpi_ranks", "> 0"),
     ("numerics.timestep=-1e-8", "numerics.timestep", ">= 0"),
+    ("numerics.timestep=1e-4", "numerics.timestep", "stability limit"),
+    ("protocol.max_tension_ratio=0.5", "protocol.max_tension_ratio", "must be > 1"),
+    ("protocol.max_tension_ratio=1", "protocol.max_tension_ratio", "must be > 1"),
     ("numerics.calibrate_friction=1", "numerics.calibrate_friction", "true or false"),
     ("yarn.n_fibers=10", "yarn.n_fibers", "unknown key"),
     ("yarns.n_fibres=10", "yarns", "unknown section"),
@@ -99,6 +102,24 @@ def test_bad_value_is_refused_naming_field_value_and_what_is_allowed(override, f
 def test_twist_limit_message_names_gamma_and_the_largest_allowed_twist():
     with pytest.raises(ConfigError, match=r"gamma = R theta / L = [0-9.]+; must be < 1 \(at most [0-9.]+ turns"):
         load_config(overrides=["protocol.twist_turns=7"])
+
+
+def test_a_timestep_at_the_verlet_limit_of_the_bead_chain_is_refused_and_one_below_it_accepted():
+    from yarnmd.beads import BeadModel
+
+    for extra in ([], ["material.bending_stiffness=1e-3"]):  # the bending mode is the stiffer one here
+        cfg = load_config(overrides=extra)
+        limit = BeadModel.from_config(cfg).timestep / cfg.numerics.timestep_fraction  # sqrt(m / k)
+        assert cfg.chain_period == pytest.approx(limit, rel=1e-12)
+        assert load_config(overrides=extra + [f"numerics.timestep={0.99 * limit!r}"]).numerics.timestep > 0
+        with pytest.raises(ConfigError, match=r"must be < sqrt\(m / k\) = .* s for this yarn, the velocity-Verlet"):
+            load_config(overrides=extra + [f"numerics.timestep={limit!r}"])
+
+
+def test_run_with_np_0_is_refused_before_anything_is_built(in_tmp, capsys):
+    assert main(["run", "-o", "A", "--np", "0", "--set", "yarn.n_fibres=4"]) == 2
+    assert capsys.readouterr().err.strip() == "yarnmd: run: --np = 0: must be >= 1 (MPI ranks)"
+    assert list(in_tmp.iterdir()) == []
 
 
 def test_unknown_key_in_a_file_is_refused(tmp_path):

@@ -126,7 +126,7 @@ def test_a_folder_in_use_is_refused(tmp_path):
 
 
 def test_an_unstable_run_fails_naming_the_stage_and_records_it(tmp_path):
-    b = build(load_config(overrides=TINY + ["numerics.timestep=2e-6"]), tmp_path / "unstable")
+    b = build(load_config(overrides=TINY + ["numerics.timestep=3e-7"]), tmp_path / "unstable")
     with pytest.raises(YarnmdError, match=r"^stage stretch: "):
         run(b.directory, quiet=True)
     result = json.loads((b.directory / RESULT_FILE).read_text())

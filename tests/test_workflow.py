@@ -58,12 +58,12 @@ def test_local_sweep_runs_reruns_nothing_then_only_the_new_point(tmp_path):
 
 @pytest.mark.lammps
 def test_a_failing_point_does_not_stop_the_sweep_and_keeps_its_files(tmp_path):
-    write_sweep(tmp_path, "[0]", timesteps="[0.0, 2e-6]")  # the second timestep blows up
+    write_sweep(tmp_path, "[0]", timesteps="[0.0, 3e-7]")  # the second timestep blows up
     proc = snakemake(tmp_path, "--cores", "2", "--keep-going")
     assert proc.returncode != 0
     out = proc.stdout + proc.stderr
-    assert "1 of 2 points not done: twist_turns=0_timestep=2e-06_" in out
-    (failed,) = [p for p in (tmp_path / "runs" / "points").iterdir() if "2e-06" in p.name]
+    assert "1 of 2 points not done: twist_turns=0_timestep=3e-07_" in out
+    (failed,) = [p for p in (tmp_path / "runs" / "points").iterdir() if "3e-07" in p.name]
     for name in ("config.toml", "yarn.data", "log.lammps", "result.json"):
         assert (failed / name).exists(), name  # nothing of a failed point is deleted
     report = (tmp_path / "runs" / "analysis-partial" / "report.md").read_text()

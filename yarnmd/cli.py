@@ -90,6 +90,9 @@ def run_run(args) -> int:
     from .config import load_config
     from .simulation import is_root, run
 
+    if args.np is not None and args.np < 1:  # before anything is built
+        print(f"yarnmd: run: --np = {args.np}: must be >= 1 (MPI ranks)", file=sys.stderr)
+        return 2
     target = Path(args.target) if args.target else None
     if target is not None and target.is_dir():
         if args.overrides:
@@ -105,9 +108,6 @@ def run_run(args) -> int:
         directory = build(cfg, args.output).directory
         print(f"built {directory}/")
     ranks = args.np if args.np is not None else load_config(directory / CONFIG_FILE).numerics.mpi_ranks
-    if ranks < 1:
-        print(f"yarnmd: run: --np = {ranks}: must be >= 1", file=sys.stderr)
-        return 2
     r = run(directory, quiet=args.quiet, ranks=ranks)
     if not is_root():
         return 0

@@ -277,7 +277,8 @@ class Config:
     """A complete, validated configuration.
 
     Checks across sections run here: the bead spacing must be smaller than the bead
-    diameter, and the nominal twist rate gamma = R theta / L must be below 1.
+    diameter, the nominal twist rate gamma = R theta / L must be below 1, and a timestep
+    must be below the stability limit sqrt(m / k) of the bead chain.
     """
 
     yarn: Yarn = field(default_factory=Yarn)
@@ -312,8 +313,29 @@ class Config:
             raise ConfigError("protocol.separation", self.protocol.separation,
                               "must be 'displacement' for a staple yarn (yarn.fibres = 'staple'): its halves are "
                               "pulled apart across a plane by grips")
+        if self.protocol.max_tension_ratio <= 1.0:
+            raise ConfigError("protocol.max_tension_ratio", self.protocol.max_tension_ratio,
+                              "must be > 1: the force-controlled separation starts at t / t_0 = 1 and gives up "
+                              "when t / t_0 exceeds this")
+        dt, limit = self.numerics.timestep, self.chain_period
+        if dt >= limit:
+            raise ConfigError("numerics.timestep", dt,
+                              f"must be < sqrt(m / k) = {limit:.3g} s for this yarn, the velocity-Verlet stability "
+                              "limit of the bead chain's fastest mode (a longer step blows up); 0 means automatic, "
+                              f"numerics.timestep_fraction * sqrt(m / k) = {self.numerics.timestep_fraction * limit:.3g} s")
         if y.yarn_length < 2 * y.bead_spacing:
             raise ConfigError("yarn.length", y.yarn_length, "must hold at least three beads (>= 2 bead_spacing)")
+
+    @property
+    def chain_period(self) -> float:
+        """sqrt(m / k) of a bead on its bond, or on the zigzag mode of its bending angles when
+        that is stiffer (16 K / l^2, K = B / l), in s; as in :class:`yarnmd.beads.BeadModel`.
+        The fastest mode of the chain has angular frequency 2 sqrt(k / m), so velocity Verlet
+        is stable only for timesteps below sqrt(m / k)."""
+        y, m = self.yarn, self.material
+        area, l = math.pi * y.fibre_radius ** 2, y.bead_spacing
+        k = max(m.young_modulus * area / l, 16.0 * (m.bending_stiffness or 0.0) / l ** 3)
+        return math.sqrt(m.density * area * l / k)
 
     @classmethod
     def from_dict(cls, data: dict) -> "Config":
