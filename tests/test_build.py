@@ -39,6 +39,28 @@ def test_build_refuses_a_folder_in_use_and_replaces_it_with_force(in_tmp):
     assert "seed = 2" in (in_tmp / "out" / CONFIG_FILE).read_text()
 
 
+@pytest.mark.parametrize("overrides, says", [
+    (SMALL, "already holds this yarn; to run or resume it: yarnmd run 'my yarn'"),
+    (SMALL + ["yarn.seed=2"], "already holds another yarn (its own config.toml); to run or resume that one: "
+                              "yarnmd run 'my yarn'; for this config choose another -o DIR"),
+])
+def test_run_into_an_existing_build_folder_points_to_resuming_it(in_tmp, capsys, overrides, says):
+    b = build(load_config(overrides=SMALL), "my yarn")
+    before = {p.name: p.stat().st_mtime_ns for p in b.directory.iterdir()}
+    assert main(["run", "-o", "my yarn", *[a for o in overrides for a in ("--set", o)]]) == 2
+    err = capsys.readouterr().err
+    assert err == f"yarnmd: run: 'my yarn' {says}\n" and "--force" not in err
+    assert {p.name: p.stat().st_mtime_ns for p in b.directory.iterdir()} == before  # left as it was
+
+
+def test_run_into_a_folder_that_is_not_a_build_is_refused_without_touching_it(in_tmp, capsys):
+    (in_tmp / "notes").mkdir()
+    (in_tmp / "notes" / "todo.txt").write_text("x")
+    assert main(["run", "-o", "notes", "--set", "yarn.n_fibres=4"]) == 2
+    assert "'notes' already exists and is not a build folder; choose another -o DIR" in capsys.readouterr().err
+    assert [p.name for p in (in_tmp / "notes").iterdir()] == ["todo.txt"]
+
+
 def test_build_without_output_names_the_folder_by_the_config_hash(in_tmp, capsys):
     assert main(["build", "--set", "yarn.n_fibres=4", "--set", "yarn.length=0.02"]) == 0
     (folder,) = [p for p in in_tmp.iterdir() if p.name.startswith("yarn-")]

@@ -105,6 +105,10 @@ def run_run(args) -> int:
         directory = target
     else:
         cfg = load_config(target, args.overrides)
+        existing = _existing_run_folder(cfg, args.output)
+        if existing:
+            print(f"yarnmd: run: {existing}", file=sys.stderr)
+            return 2
         directory = build(cfg, args.output).directory
         print(f"built {directory}/")
     ranks = args.np if args.np is not None else load_config(directory / CONFIG_FILE).numerics.mpi_ranks
@@ -125,6 +129,31 @@ def run_run(args) -> int:
         print("  bead-chain friction: " + ", ".join(
             f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
     return 0
+
+
+def _existing_run_folder(cfg, output) -> str | None:
+    """What to say when the folder ``run`` would build into already exists, else None."""
+    import shlex
+
+    from .build import CONFIG_FILE, default_build_dir
+    from .config import load_config
+
+    directory = Path(output) if output else default_build_dir(cfg)
+    if not directory.exists():
+        return None
+    if directory.is_dir() and not any(directory.iterdir()):
+        return None
+    resume = f"yarnmd run {shlex.quote(str(directory))}"
+    if not (directory / CONFIG_FILE).is_file():
+        return f"{str(directory)!r} already exists and is not a build folder; choose another -o DIR"
+    try:
+        same = load_config(directory / CONFIG_FILE) == cfg
+    except YarnmdError:
+        same = False
+    if same:
+        return f"{str(directory)!r} already holds this yarn; to run or resume it: {resume}"
+    return (f"{str(directory)!r} already holds another yarn (its own config.toml); to run or resume that one: "
+            f"{resume}; for this config choose another -o DIR")
 
 
 def add_calibrate(sub) -> None:
