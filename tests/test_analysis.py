@@ -135,6 +135,25 @@ def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipp
     assert "![fig2c_collapse](fig2c_collapse.png)" in report
 
 
+@pytest.mark.lammps
+@pytest.mark.parametrize("name, cut, why", [
+    ("twist_end.lammpstrj", lambda lines: lines[:200], "twist_end.lammpstrj is truncated: frame 1 has 191 of its 360 "
+                                                       "lines of atoms"),
+    ("separate_end.lammpstrj", lambda lines: lines[:-1] + [lines[-1][:9]], "separate_end.lammpstrj is truncated: "
+                                                                         "its last line is cut short"),
+    ("separate_end_bonds.dump", lambda lines: lines[:5], "separate_end_bonds.dump is truncated: it ends inside the "
+                                                         "header of frame 1"),
+    ("twist_end.lammpstrj", lambda lines: [], "twist_end.lammpstrj is empty"),
+], ids=["lines_missing", "last_line_cut", "header_cut", "empty"])
+def test_a_truncated_dump_is_skipped_naming_the_file_and_what_is_wrong(runs, tmp_path, name, cut, why):
+    folder = tmp_path / "cut"
+    shutil.copytree(runs / "runs" / "twisted", folder)
+    lines = (folder / name).read_text().splitlines(keepends=True)
+    (folder / name).write_text("".join(cut(lines)))
+    a = Analysis([folder]).compute()
+    assert a.rows == [] and a.skipped == [(str(folder), why)]
+
+
 def test_a_run_of_yarnmd_0_1_0_is_labelled_with_the_physics_it_ran():
     from yarnmd.analysis import _numerics_used
 

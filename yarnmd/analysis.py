@@ -64,13 +64,55 @@ def find_runs(patterns) -> list[Path]:
     return found
 
 
+def check_dump(path: Path) -> None:
+    """Raise SkipRun naming ``path`` and what is wrong unless it is whole LAMMPS dump frames
+    (``dump custom`` or ``write_dump local``): a run killed while a dump was written, or a
+    full disk, leaves a file cut short, which MDAnalysis reports only as an IndexError."""
+    name = path.name
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise SkipRun(f"{name} is not a text dump (not UTF-8)") from None
+    if not text:
+        raise SkipRun(f"{name} is empty")
+    if not text.endswith("\n"):
+        raise SkipRun(f"{name} is truncated: its last line is cut short")
+    lines = text.splitlines()
+    i, frame = 0, 1
+    while i < len(lines):
+        head = lines[i:i + 9]  # TIMESTEP, its value, NUMBER OF ..., the count, BOX BOUNDS and 3 lines, the columns
+        if head[0] != "ITEM: TIMESTEP":
+            raise SkipRun(f"{name}: line {i + 1} is {head[0][:40]!r}, not the ITEM: TIMESTEP of a LAMMPS dump frame")
+        if len(head) < 9:
+            raise SkipRun(f"{name} is truncated: it ends inside the header of frame {frame}")
+        if (not head[2].startswith("ITEM: NUMBER OF ") or not head[4].startswith("ITEM: BOX BOUNDS")
+                or not head[8].startswith("ITEM: ")):
+            raise SkipRun(f"{name}: the header of frame {frame} (line {i + 1}) is not that of a LAMMPS dump")
+        what = head[2].removeprefix("ITEM: NUMBER OF ").lower()
+        if not head[3].strip().isdigit():
+            raise SkipRun(f"{name}: line {i + 4}: the number of {what} is {head[3]!r}, not a count")
+        count, columns = int(head[3]), len(head[8].split()) - 2
+        body = lines[i + 9:i + 9 + count]
+        if len(body) < count:
+            raise SkipRun(f"{name} is truncated: frame {frame} has {len(body)} of its {count} lines of {what}")
+        for k, line in enumerate(body):
+            if len(line.split()) != columns:
+                raise SkipRun(f"{name}: line {i + 10 + k} has {len(line.split())} of {columns} columns")
+        i, frame = i + 9 + count, frame + 1
+
+
 def read_positions(dump: Path):
     """(positions (M, 3) in m, fibre index (M,), brush index (M,)) of a one-frame dump."""
     import MDAnalysis as mda
 
+    check_dump(dump)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        u = mda.Universe(str(dump), format="LAMMPSDUMP", lammps_coordinate_convention="unwrapped")
+        try:
+            u = mda.Universe(str(dump), format="LAMMPSDUMP", lammps_coordinate_convention="unwrapped")
+        except Exception as exc:  # MDAnalysis raises what its parsers meet, over several lines
+            first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+            raise SkipRun(f"{dump.name} cannot be read by MDAnalysis: {first}") from None
         u.trajectory[-1]
         order = np.argsort(u.atoms.ids)
         positions = u.atoms.positions[order].astype(float)
@@ -144,6 +186,7 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     if profiles and not staple and (folder / "separate_end_bonds.dump").exists():
         from .tension import local_exponents, read_bond_dump, tension_profiles
 
+        check_dump(folder / "separate_end_bonds.dump")
         bonds = read_bond_dump(folder / "separate_end_bonds.dump")
         fibre_brush = np.array([brush[fibre == k][0] for k in range(n)])
         exps = local_exponents(tension_profiles(at_peak_positions, fibre, bonds), at_peak.fibre_twist, L,
