@@ -4,6 +4,8 @@ import math
 import os
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -192,3 +194,47 @@ def test_lammps_path_quotes_what_lammps_would_split_and_refuses_what_no_quote_sa
     for name in ("ü.restart", "a*b.restart", "a%b.lammpstrj", 'ends in "'):
         with pytest.raises(EngineError, match="LAMMPS cannot take the file name"):
             lammps_path(name)
+
+
+_HANGING_BUILD = """
+import importlib, sys, time
+from yarnmd.config import load_config
+def hang(folder, *args, **kwargs):
+    print(folder, flush=True)
+    time.sleep(600)
+b = importlib.import_module("yarnmd.build")
+b.write_build_files = hang
+b.build(load_config(overrides=["yarn.n_fibres=4", "yarn.length=0.02"]), sys.argv[1])
+"""
+
+
+def _hanging_build(parent, name):
+    """A yarnmd build into parent/name stopped while it writes its files; returns (process, staging folder)."""
+    proc = subprocess.Popen([sys.executable, "-c", _HANGING_BUILD, str(parent / name)], stdout=subprocess.PIPE,
+                            text=True)
+    staging = Path(proc.stdout.readline().strip())
+    assert staging.parent == parent and staging.name.startswith(f".{name}.") and staging.name.endswith(".building")
+    return proc, staging
+
+
+def test_the_next_build_removes_what_a_killed_build_left_and_keeps_a_live_one(in_tmp):
+    killed, stale = _hanging_build(in_tmp, "a")
+    live, running = _hanging_build(in_tmp, "b")
+    try:
+        killed.kill()
+        killed.wait()
+        old = in_tmp / ".c.x1y2z3.building"  # left by a yarnmd without the staging lock
+        old.mkdir()
+        young = in_tmp / ".d.x1y2z3.building"
+        young.mkdir()
+        hours_ago = time.time() - 2 * 3600
+        for folder in (stale, running, old):
+            os.utime(folder, (hours_ago, hours_ago))
+        build(load_config(overrides=SMALL), "out")
+        assert not stale.exists() and not old.exists()
+        assert running.is_dir() and young.is_dir()  # a build still running, and one too young to tell
+        assert live.poll() is None
+    finally:
+        live.kill()
+        live.wait()
+    assert (in_tmp / "out" / CONFIG_FILE).exists() and not (in_tmp / "out" / ".building.lock").exists()

@@ -8,18 +8,21 @@ A build folder holds:
   restart file does not keep (see :mod:`yarnmd.lammps_input`);
 - ``build.json``: versions, the realised geometry and the derived bead-model constants.
 
-The folder is assembled under a temporary name and renamed into place, so a killed
-build never leaves a half-written folder, and a config that fails validation creates
-nothing at all.
+The folder is assembled under a temporary name (``.NAME.<random>.building``, locked
+while its build lives) and renamed into place, so a killed build never leaves a
+half-written folder, the next build into the same parent removes what a killed one left,
+and a config that fails validation creates nothing at all.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
 import shutil
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,6 +40,12 @@ INPUT_FILE = "in.yarn"
 SETTINGS_FILE = "settings.lmp"
 CONFIG_FILE = "config.toml"
 BUILD_FILE = "build.json"
+
+STAGING_SUFFIX = ".building"
+STAGING_LOCK = ".building.lock"
+#: A staging folder counts as stale when untouched for this long (s) and its lock is held
+#: by no build, or, without a lock file (made by an older yarnmd), for an hour.
+STALE_AGE = {"unlocked": 10.0, "no lock file": 3600.0}
 
 
 def config_hash(cfg: Config) -> str:
@@ -84,16 +93,46 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
     beads = BeadModel.from_config(cfg)
     parent = directory.absolute().parent
     parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=parent, prefix=f".{directory.name}.", suffix=".building"))
+    remove_stale_staging(parent)
+    staging = Path(tempfile.mkdtemp(dir=parent, prefix=f".{directory.name}.", suffix=STAGING_SUFFIX))
+    lock = None
     try:
+        lock = open(staging / STAGING_LOCK, "w")
+        fcntl.flock(lock, fcntl.LOCK_EX)  # held while this build lives; the kernel drops it if the build is killed
         write_build_files(staging, cfg, geometry, beads, template_dir)
+        (staging / STAGING_LOCK).unlink()
+        lock.close()
         if directory.exists():
             shutil.rmtree(directory)
         os.replace(staging, directory)
     except BaseException:
+        if lock is not None:
+            lock.close()
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return Build(directory=directory, config=cfg, geometry=geometry, beads=beads)
+
+
+def remove_stale_staging(parent: Path) -> list[Path]:
+    """Remove the ``.NAME.<random>.building`` folders in ``parent`` that killed builds left."""
+    removed = []
+    for folder in parent.glob(f".*{STAGING_SUFFIX}"):
+        try:
+            if not folder.is_dir() or folder.is_symlink():
+                continue
+            age = time.time() - folder.stat().st_mtime
+            try:
+                with open(folder / STAGING_LOCK) as fh:
+                    fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails while its build lives
+                kind = "unlocked"
+            except FileNotFoundError:
+                kind = "no lock file"
+        except OSError:  # a live build's lock, or the folder was renamed into place meanwhile
+            continue
+        if age > STALE_AGE[kind]:
+            shutil.rmtree(folder, ignore_errors=True)
+            removed.append(folder)
+    return removed
 
 
 def write_build_files(folder: Path, cfg: Config, geometry: YarnGeometry, beads: BeadModel,
