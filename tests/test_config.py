@@ -83,6 +83,12 @@ BAD = [
     ("protocol.max_tension_ratio=0.5", "protocol.max_tension_ratio", "must be > 1"),
     ("protocol.max_tension_ratio=1", "protocol.max_tension_ratio", "must be > 1"),
     ("numerics.calibrate_friction=1", "numerics.calibrate_friction", "true or false"),
+    ("yarn.length=1e-4", "yarn.length", "at least three beads"),
+    ("yarn.length=1e-3", "yarn.length", "shorter than the yarn's diameter 2R = 0.00354 m: its 2 turns"),
+    ("yarn.length_over_radius=1", "yarn.length_over_radius", "shorter than the yarn's diameter"),
+    ("yarn.length=0.01", "protocol.twist_turns", "at most 0.9 turns"),  # a yarn longer than wide: the twist
+    (".n_fibres=20", "--set", "must look like section.key=value, here yarn.n_fibres=20"),
+    ("yarn.=3", "--set", "e.g. yarn.n_fibres=20"),
     ("yarn.n_fibers=10", "yarn.n_fibers", "unknown key"),
     ("yarns.n_fibres=10", "yarns", "unknown section"),
 ]
@@ -139,6 +145,12 @@ def test_a_file_that_is_not_a_config_is_refused(tmp_path, text, words):
     path.write_bytes(text.encode("latin-1"))
     with pytest.raises((ConfigError, ConfigFileError), match=words):
         load_config(path)
+
+
+def test_a_file_with_a_utf8_byte_order_mark_reads_as_without_it(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf[yarn]\nn_fibres = 4\n")
+    assert load_config(path) == load_config(overrides=["yarn.n_fibres=4"])
 
 
 def test_missing_file_is_refused(tmp_path):

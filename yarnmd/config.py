@@ -291,7 +291,19 @@ class Config:
         if y.bead_spacing >= y.fibre_diameter:
             raise ConfigError("yarn.bead_spacing", y.bead_spacing,
                               f"must be smaller than the bead diameter yarn.fibre_diameter = {y.fibre_diameter} (m)")
+        # the length is set by yarn.length, or else by yarn.length_over_radius
+        length_field = ("yarn.length", y.length) if y.length is not None else \
+            ("yarn.length_over_radius", y.length_over_radius)
+        if y.yarn_length < 2 * y.bead_spacing:
+            raise ConfigError(*length_field, f"gives L = {y.yarn_length:.3g} m; L must hold at least three beads "
+                                             f"(>= 2 yarn.bead_spacing = {2 * y.bead_spacing:.3g} m)")
         gamma = y.radius * 2.0 * math.pi * self.protocol.twist_turns / y.yarn_length
+        if gamma >= 1.0 and y.yarn_length < 2 * y.radius:
+            # a yarn shorter than it is wide holds less than 1/pi turn at gamma < 1: the length is at fault
+            raise ConfigError(*length_field, f"gives L = {y.yarn_length:.3g} m, shorter than the yarn's diameter "
+                              f"2R = {2 * y.radius:.3g} m: its {self.protocol.twist_turns:g} turns "
+                              f"(protocol.twist_turns) give gamma = R theta / L = {gamma:.3g}, which must be < 1 "
+                              f"(L > {2 * math.pi * y.radius * self.protocol.twist_turns:.3g} m)")
         if gamma >= 1.0:
             raise ConfigError("protocol.twist_turns", self.protocol.twist_turns,
                               f"gives a twist rate gamma = R theta / L = {gamma:.3g}; must be < 1 "
@@ -323,8 +335,6 @@ class Config:
                               f"must be < sqrt(m / k) = {limit:.3g} s for this yarn, the velocity-Verlet stability "
                               "limit of the bead chain's fastest mode (a longer step blows up); 0 means automatic, "
                               f"numerics.timestep_fraction * sqrt(m / k) = {self.numerics.timestep_fraction * limit:.3g} s")
-        if y.yarn_length < 2 * y.bead_spacing:
-            raise ConfigError("yarn.length", y.yarn_length, "must hold at least three beads (>= 2 bead_spacing)")
 
     @property
     def chain_period(self) -> float:
@@ -405,7 +415,11 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     if "=" not in text or "." not in text.split("=", 1)[0]:
         raise ConfigError("--set", text, "must look like section.key=value, e.g. yarn.n_fibres=20")
     path, raw = text.split("=", 1)
-    section, key = path.strip().split(".", 1)
+    section, key = (part.strip() for part in path.split(".", 1))
+    if not section or not key:
+        homes = [f"{name}.{key}" for name, cls in SECTIONS.items() if key in {f.name for f in fields(cls)}]
+        raise ConfigError("--set", text, "must look like section.key=value"
+                          + (f", here {homes[0]}={raw.strip()}" if homes else ", e.g. yarn.n_fibres=20"))
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
@@ -417,7 +431,7 @@ def read_toml(path: str | Path) -> dict:
     """Read a TOML file, turning every way it can fail into one ConfigFileError line."""
     path = Path(path)
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = path.read_bytes().decode("utf-8-sig")  # a byte-order mark, as some editors write, is dropped
     except FileNotFoundError:
         raise ConfigFileError(f"config file {str(path)!r} does not exist") from None
     except IsADirectoryError:
