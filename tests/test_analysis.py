@@ -154,6 +154,22 @@ def test_a_truncated_dump_is_skipped_naming_the_file_and_what_is_wrong(runs, tmp
     assert a.rows == [] and a.skipped == [(str(folder), why)]
 
 
+@pytest.mark.lammps
+def test_analyze_json_prints_strict_json_lines_and_nothing_else_on_stdout(runs, tmp_path):
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+
+    proc = subprocess.run([sys.executable, "-m", "yarnmd.cli", "analyze", str(runs / "runs" / "*"), "--json",
+                           "--no-figures", "-o", str(tmp_path / "out")], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    records = [json.loads(line, parse_constant=refuse) for line in proc.stdout.splitlines()]  # strict JSON only
+    assert len(records) == 2 and all(isinstance(r, dict) for r in records)
+    for r in records:
+        assert r["eq7b_ln"] is None and r["mu_eff_chain"] is None  # no staple model, no calibration: null
+        assert math.isfinite(r["T_M_over_T0"])
+    assert "verdict: " in proc.stderr and "residuals of ln" in proc.stderr and "skipped " in proc.stderr
+
+
 def test_a_run_of_yarnmd_0_1_0_is_labelled_with_the_physics_it_ran():
     from yarnmd.analysis import _numerics_used
 

@@ -186,22 +186,23 @@ def add_analyze(sub) -> None:
     p.add_argument("runs", nargs="+", metavar="DIR", help="run folders or glob patterns ('runs/*')")
     p.add_argument("-o", "--output", metavar="OUT", default="analysis",
                    help="folder for results.csv, fit.json, figures and report.md (default: analysis)")
-    p.add_argument("--json", action="store_true", help="print one JSON object per run instead of the table")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object per run instead of the table, one per line (JSON Lines), null for a "
+                        "missing value; stdout carries nothing else (the verdict and skipped runs go to stderr)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=run_analyze)
 
 
 def run_analyze(args) -> int:
-    import json
-
     from .analysis import Analysis
+    from .files import json_line
     from .report import summary_lines
 
     a = Analysis(args.runs).compute()
     report = a.write(args.output, figures=not args.no_figures)
     if args.json:
         for record in a.json_records():
-            print(json.dumps(record))
+            print(json_line(record))
     elif a.rows:
         cols = ["N", "mu_m", "L_over_R", "theta_turns", "gamma", "H", "T_M_over_T0", "ln_T_M_over_T0", "eq2_ln",
                 "eq6b_ln"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -29,12 +30,17 @@ def atomic_write_text(path: str | Path, text: str) -> None:
 
 
 def atomic_write_json(path: str | Path, data) -> None:
-    """JSON version of :func:`atomic_write_text`, indented, NaN written as null."""
-    atomic_write_text(path, json.dumps(_finite(data), indent=2, sort_keys=False) + "\n")
+    """JSON version of :func:`atomic_write_text`, indented, NaN and infinities written as null."""
+    atomic_write_text(path, json.dumps(_finite(data), indent=2, sort_keys=False, allow_nan=False) + "\n")
+
+
+def json_line(data) -> str:
+    """``data`` as strict JSON on one line: NaN and infinities (a missing value) as null."""
+    return json.dumps(_finite(data), allow_nan=False)
 
 
 def _finite(obj):
-    if isinstance(obj, float) and obj != obj:
+    if isinstance(obj, float) and not math.isfinite(obj):
         return None
     if isinstance(obj, dict):
         return {k: _finite(v) for k, v in obj.items()}
