@@ -90,7 +90,7 @@ def runs(tmp_path_factory):
             "numerics.calibrate_friction=false"]
     for name, extra in (("twisted", ["protocol.twist_turns=1"]), ("straight", ["protocol.twist_turns=0"])):
         run(build(load_config(overrides=tiny + extra), tmp / "runs" / name).directory, quiet=True)
-    failed = build(load_config(overrides=tiny + ["numerics.timestep=2e-6"]), tmp / "runs" / "failed")
+    failed = build(load_config(overrides=tiny + ["numerics.timestep=3e-7"]), tmp / "runs" / "failed")
     with pytest.raises(Exception):
         run(failed.directory, quiet=True)
     build(load_config(overrides=tiny), tmp / "runs" / "unfinished")
@@ -133,6 +133,41 @@ def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipp
     report = (out / "report.md").read_text()
     assert "verdict: cannot tell" in report  # one twisted run is not a twist law
     assert "![fig2c_collapse](fig2c_collapse.png)" in report
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("name, cut, why", [
+    ("twist_end.lammpstrj", lambda lines: lines[:200], "twist_end.lammpstrj is truncated: frame 1 has 191 of its 360 "
+                                                       "lines of atoms"),
+    ("separate_end.lammpstrj", lambda lines: lines[:-1] + [lines[-1][:9]], "separate_end.lammpstrj is truncated: "
+                                                                         "its last line is cut short"),
+    ("separate_end_bonds.dump", lambda lines: lines[:5], "separate_end_bonds.dump is truncated: it ends inside the "
+                                                         "header of frame 1"),
+    ("twist_end.lammpstrj", lambda lines: [], "twist_end.lammpstrj is empty"),
+], ids=["lines_missing", "last_line_cut", "header_cut", "empty"])
+def test_a_truncated_dump_is_skipped_naming_the_file_and_what_is_wrong(runs, tmp_path, name, cut, why):
+    folder = tmp_path / "cut"
+    shutil.copytree(runs / "runs" / "twisted", folder)
+    lines = (folder / name).read_text().splitlines(keepends=True)
+    (folder / name).write_text("".join(cut(lines)))
+    a = Analysis([folder]).compute()
+    assert a.rows == [] and a.skipped == [(str(folder), why)]
+
+
+@pytest.mark.lammps
+def test_analyze_json_prints_strict_json_lines_and_nothing_else_on_stdout(runs, tmp_path):
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+
+    proc = subprocess.run([sys.executable, "-m", "yarnmd.cli", "analyze", str(runs / "runs" / "*"), "--json",
+                           "--no-figures", "-o", str(tmp_path / "out")], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    records = [json.loads(line, parse_constant=refuse) for line in proc.stdout.splitlines()]  # strict JSON only
+    assert len(records) == 2 and all(isinstance(r, dict) for r in records)
+    for r in records:
+        assert r["eq7b_ln"] is None and r["mu_eff_chain"] is None  # no staple model, no calibration: null
+        assert math.isfinite(r["T_M_over_T0"])
+    assert "verdict: " in proc.stderr and "residuals of ln" in proc.stderr and "skipped " in proc.stderr
 
 
 def test_a_run_of_yarnmd_0_1_0_is_labelled_with_the_physics_it_ran():

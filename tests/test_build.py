@@ -4,6 +4,8 @@ import math
 import os
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,6 +39,28 @@ def test_build_refuses_a_folder_in_use_and_replaces_it_with_force(in_tmp):
         build(cfg, "out")
     build(cfg.replace(yarn={"seed": 2}), "out", force=True)
     assert "seed = 2" in (in_tmp / "out" / CONFIG_FILE).read_text()
+
+
+@pytest.mark.parametrize("overrides, says", [
+    (SMALL, "already holds this yarn; to run or resume it: yarnmd run 'my yarn'"),
+    (SMALL + ["yarn.seed=2"], "already holds another yarn (its own config.toml); to run or resume that one: "
+                              "yarnmd run 'my yarn'; for this config choose another -o DIR"),
+])
+def test_run_into_an_existing_build_folder_points_to_resuming_it(in_tmp, capsys, overrides, says):
+    b = build(load_config(overrides=SMALL), "my yarn")
+    before = {p.name: p.stat().st_mtime_ns for p in b.directory.iterdir()}
+    assert main(["run", "-o", "my yarn", *[a for o in overrides for a in ("--set", o)]]) == 2
+    err = capsys.readouterr().err
+    assert err == f"yarnmd: run: 'my yarn' {says}\n" and "--force" not in err
+    assert {p.name: p.stat().st_mtime_ns for p in b.directory.iterdir()} == before  # left as it was
+
+
+def test_run_into_a_folder_that_is_not_a_build_is_refused_without_touching_it(in_tmp, capsys):
+    (in_tmp / "notes").mkdir()
+    (in_tmp / "notes" / "todo.txt").write_text("x")
+    assert main(["run", "-o", "notes", "--set", "yarn.n_fibres=4"]) == 2
+    assert "'notes' already exists and is not a build folder; choose another -o DIR" in capsys.readouterr().err
+    assert [p.name for p in (in_tmp / "notes").iterdir()] == ["todo.txt"]
 
 
 def test_build_without_output_names_the_folder_by_the_config_hash(in_tmp, capsys):
@@ -159,3 +183,58 @@ def test_a_stretched_fibre_has_the_axial_stiffness_e_pi_a2(in_tmp):
     # the end beads carry the load; the spans between them measure the strain
     strain = ((z[top] - z[bottom]) / (z0[top] - z0[bottom]) - 1.0).mean()
     assert strain == pytest.approx(cfg.protocol.prestrain, rel=0.02)
+
+
+def test_lammps_path_quotes_what_lammps_would_split_and_refuses_what_no_quote_saves():
+    from yarnmd.engine import EngineError, lammps_path
+
+    assert lammps_path("yarn.data") == "yarn.data"
+    assert lammps_path("r é"[:2] + "x #$y") == '"r x #$y"'
+    assert lammps_path('say "hi"!') == '"""say "hi"!"""'
+    for name in ("ü.restart", "a*b.restart", "a%b.lammpstrj", 'ends in "'):
+        with pytest.raises(EngineError, match="LAMMPS cannot take the file name"):
+            lammps_path(name)
+
+
+_HANGING_BUILD = """
+import importlib, sys, time
+from yarnmd.config import load_config
+def hang(folder, *args, **kwargs):
+    print(folder, flush=True)
+    time.sleep(600)
+b = importlib.import_module("yarnmd.build")
+b.write_build_files = hang
+b.build(load_config(overrides=["yarn.n_fibres=4", "yarn.length=0.02"]), sys.argv[1])
+"""
+
+
+def _hanging_build(parent, name):
+    """A yarnmd build into parent/name stopped while it writes its files; returns (process, staging folder)."""
+    proc = subprocess.Popen([sys.executable, "-c", _HANGING_BUILD, str(parent / name)], stdout=subprocess.PIPE,
+                            text=True)
+    staging = Path(proc.stdout.readline().strip())
+    assert staging.parent == parent and staging.name.startswith(f".{name}.") and staging.name.endswith(".building")
+    return proc, staging
+
+
+def test_the_next_build_removes_what_a_killed_build_left_and_keeps_a_live_one(in_tmp):
+    killed, stale = _hanging_build(in_tmp, "a")
+    live, running = _hanging_build(in_tmp, "b")
+    try:
+        killed.kill()
+        killed.wait()
+        old = in_tmp / ".c.x1y2z3.building"  # left by a yarnmd without the staging lock
+        old.mkdir()
+        young = in_tmp / ".d.x1y2z3.building"
+        young.mkdir()
+        hours_ago = time.time() - 2 * 3600
+        for folder in (stale, running, old):
+            os.utime(folder, (hours_ago, hours_ago))
+        build(load_config(overrides=SMALL), "out")
+        assert not stale.exists() and not old.exists()
+        assert running.is_dir() and young.is_dir()  # a build still running, and one too young to tell
+        assert live.poll() is None
+    finally:
+        live.kill()
+        live.wait()
+    assert (in_tmp / "out" / CONFIG_FILE).exists() and not (in_tmp / "out" / ".building.lock").exists()

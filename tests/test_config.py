@@ -80,7 +80,16 @@ BAD = [
     ("protocol.prestrain=0.5", "protocol.prestrain", "(0.0, 0.1)"),
     ("numerics.mpi_ranks=0", "numerics.mpi_ranks", "> 0"),
     ("numerics.timestep=-1e-8", "numerics.timestep", ">= 0"),
+    ("numerics.timestep=1e-4", "numerics.timestep", "stability limit"),
+    ("protocol.max_tension_ratio=0.5", "protocol.max_tension_ratio", "must be > 1"),
+    ("protocol.max_tension_ratio=1", "protocol.max_tension_ratio", "must be > 1"),
     ("numerics.calibrate_friction=1", "numerics.calibrate_friction", "true or false"),
+    ("yarn.length=1e-4", "yarn.length", "at least three beads"),
+    ("yarn.length=1e-3", "yarn.length", "shorter than the yarn's diameter 2R = 0.00354 m: its 2 turns"),
+    ("yarn.length_over_radius=1", "yarn.length_over_radius", "shorter than the yarn's diameter"),
+    ("yarn.length=0.01", "protocol.twist_turns", "at most 0.9 turns"),  # a yarn longer than wide: the twist
+    (".n_fibres=20", "--set", "must look like section.key=value, here yarn.n_fibres=20"),
+    ("yarn.=3", "--set", "e.g. yarn.n_fibres=20"),
     ("yarn.n_fibers=10", "yarn.n_fibers", "unknown key"),
     ("yarns.n_fibres=10", "yarns", "unknown section"),
 ]
@@ -102,6 +111,24 @@ def test_twist_limit_message_names_gamma_and_the_largest_allowed_twist():
         load_config(overrides=["protocol.twist_turns=7"])
 
 
+def test_a_timestep_at_the_verlet_limit_of_the_bead_chain_is_refused_and_one_below_it_accepted():
+    from yarnmd.beads import BeadModel
+
+    for extra in ([], ["material.bending_stiffness=1e-3"]):  # the bending mode is the stiffer one here
+        cfg = load_config(overrides=extra)
+        limit = BeadModel.from_config(cfg).timestep / cfg.numerics.timestep_fraction  # sqrt(m / k)
+        assert cfg.chain_period == pytest.approx(limit, rel=1e-12)
+        assert load_config(overrides=extra + [f"numerics.timestep={0.99 * limit!r}"]).numerics.timestep > 0
+        with pytest.raises(ConfigError, match=r"must be < sqrt\(m / k\) = .* s for this yarn, the velocity-Verlet"):
+            load_config(overrides=extra + [f"numerics.timestep={limit!r}"])
+
+
+def test_run_with_np_0_is_refused_before_anything_is_built(in_tmp, capsys):
+    assert main(["run", "-o", "A", "--np", "0", "--set", "yarn.n_fibres=4"]) == 2
+    assert capsys.readouterr().err.strip() == "yarnmd: run: --np = 0: must be >= 1 (MPI ranks)"
+    assert list(in_tmp.iterdir()) == []
+
+
 def test_unknown_key_in_a_file_is_refused(tmp_path):
     path = tmp_path / "typo.toml"
     path.write_text("[yarn]\nn_fibres = 10\nfibre_diamter = 1e-3\n")
@@ -119,6 +146,12 @@ def test_a_file_that_is_not_a_config_is_refused(tmp_path, text, words):
     path.write_bytes(text.encode("latin-1"))
     with pytest.raises((ConfigError, ConfigFileError), match=words):
         load_config(path)
+
+
+def test_a_file_with_a_utf8_byte_order_mark_reads_as_without_it(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf[yarn]\nn_fibres = 4\n")
+    assert load_config(path) == load_config(overrides=["yarn.n_fibres=4"])
 
 
 def test_missing_file_is_refused(tmp_path):

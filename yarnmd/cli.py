@@ -90,6 +90,9 @@ def run_run(args) -> int:
     from .config import load_config
     from .simulation import is_root, run
 
+    if args.np is not None and args.np < 1:  # before anything is built
+        print(f"yarnmd: run: --np = {args.np}: must be >= 1 (MPI ranks)", file=sys.stderr)
+        return 2
     target = Path(args.target) if args.target else None
     if target is not None and target.is_dir():
         if args.overrides:
@@ -102,12 +105,13 @@ def run_run(args) -> int:
         directory = target
     else:
         cfg = load_config(target, args.overrides)
+        existing = _existing_run_folder(cfg, args.output)
+        if existing:
+            print(f"yarnmd: run: {existing}", file=sys.stderr)
+            return 2
         directory = build(cfg, args.output).directory
         print(f"built {directory}/")
     ranks = args.np if args.np is not None else load_config(directory / CONFIG_FILE).numerics.mpi_ranks
-    if ranks < 1:
-        print(f"yarnmd: run: --np = {ranks}: must be >= 1", file=sys.stderr)
-        return 2
     r = run(directory, quiet=args.quiet, ranks=ranks)
     if not is_root():
         return 0
@@ -132,6 +136,31 @@ def run_run(args) -> int:
         print("  bead-chain friction: " + ", ".join(
             f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
     return 0
+
+
+def _existing_run_folder(cfg, output) -> str | None:
+    """What to say when the folder ``run`` would build into already exists, else None."""
+    import shlex
+
+    from .build import CONFIG_FILE, default_build_dir
+    from .config import load_config
+
+    directory = Path(output) if output else default_build_dir(cfg)
+    if not directory.exists():
+        return None
+    if directory.is_dir() and not any(directory.iterdir()):
+        return None
+    resume = f"yarnmd run {shlex.quote(str(directory))}"
+    if not (directory / CONFIG_FILE).is_file():
+        return f"{str(directory)!r} already exists and is not a build folder; choose another -o DIR"
+    try:
+        same = load_config(directory / CONFIG_FILE) == cfg
+    except YarnmdError:
+        same = False
+    if same:
+        return f"{str(directory)!r} already holds this yarn; to run or resume it: {resume}"
+    return (f"{str(directory)!r} already holds another yarn (its own config.toml); to run or resume that one: "
+            f"{resume}; for this config choose another -o DIR")
 
 
 def add_calibrate(sub) -> None:
@@ -164,22 +193,23 @@ def add_analyze(sub) -> None:
     p.add_argument("runs", nargs="+", metavar="DIR", help="run folders or glob patterns ('runs/*')")
     p.add_argument("-o", "--output", metavar="OUT", default="analysis",
                    help="folder for results.csv, fit.json, figures and report.md (default: analysis)")
-    p.add_argument("--json", action="store_true", help="print one JSON object per run instead of the table")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object per run instead of the table, one per line (JSON Lines), null for a "
+                        "missing value; stdout carries nothing else (the verdict and skipped runs go to stderr)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=run_analyze)
 
 
 def run_analyze(args) -> int:
-    import json
-
     from .analysis import Analysis
+    from .files import json_line
     from .report import summary_lines
 
     a = Analysis(args.runs).compute()
     report = a.write(args.output, figures=not args.no_figures)
     if args.json:
         for record in a.json_records():
-            print(json.dumps(record))
+            print(json_line(record))
     elif a.rows:
         cols = ["N", "mu_m", "L_over_R", "theta_turns", "gamma", "H", "T_M_over_T0", "ln_T_M_over_T0", "eq2_ln",
                 "eq6b_ln"]
