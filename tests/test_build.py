@@ -138,7 +138,10 @@ def _system(directory, edit_settings=None):
 
 @pytest.mark.lammps
 def test_no_contact_forces_inside_fibres_and_none_between_touching_straight_fibres(in_tmp):
-    b = build(load_config(overrides=["yarn.n_fibres=10", "yarn.length=0.02", "protocol.twist_turns=0"]), "out")
+    # l = d/4: a bead overlaps its second neighbours too (at l = d/2 those just touch, and the
+    # bonded first neighbours are excluded by special_bonds anyway)
+    b = build(load_config(overrides=["yarn.n_fibres=10", "yarn.length=0.02", "yarn.bead_spacing=2.5e-4",
+                                     "protocol.twist_turns=0"]), "out")
     lmp = _system(b.directory)
     lmp.command("run 0")
     f = lmp.numpy.extract_atom("f")
