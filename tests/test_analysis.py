@@ -112,6 +112,22 @@ def test_analyze_recomputes_the_twist_from_the_dumps(runs):
 
 
 @pytest.mark.lammps
+def test_a_run_whose_frames_and_histories_are_gzipped_analyses_the_same(runs, tmp_path):
+    # validation/ commits the end frames, bond dump and histories gzipped, and nothing else of them
+    import gzip
+
+    packed = tmp_path / "packed"
+    shutil.copytree(runs / "runs" / "twisted", packed)
+    for name in ("twist_end.lammpstrj", "separate_end.lammpstrj", "separate_end_bonds.dump", "history_separate.csv"):
+        (packed / (name + ".gz")).write_bytes(gzip.compress((packed / name).read_bytes()))
+        (packed / name).unlink()
+    (plain,) = Analysis([runs / "runs" / "twisted"]).compute().json_records()
+    (row,) = Analysis([packed]).compute().json_records()
+    for key in ("theta", "R", "T_M_over_T0", "mu_eq5"):
+        assert row[key] == plain[key], key
+
+
+@pytest.mark.lammps
 def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipped(runs):
     out = runs / "out"
     proc = subprocess.run([sys.executable, "-m", "yarnmd.cli", "analyze", str(runs / "runs" / "*"), "-o", str(out),

@@ -85,9 +85,9 @@ BAD = [
     ("protocol.max_tension_ratio=1", "protocol.max_tension_ratio", "must be > 1"),
     ("numerics.calibrate_friction=1", "numerics.calibrate_friction", "true or false"),
     ("yarn.length=1e-4", "yarn.length", "at least three beads"),
-    ("yarn.length=1e-3", "yarn.length", "shorter than the yarn's diameter 2R = 0.00354 m: its 2 turns"),
+    ("yarn.length=1e-3", "yarn.length", "shorter than the yarn's diameter 2R = 0.005 m: its 2 turns"),
     ("yarn.length_over_radius=1", "yarn.length_over_radius", "shorter than the yarn's diameter"),
-    ("yarn.length=0.01", "protocol.twist_turns", "at most 0.9 turns"),  # a yarn longer than wide: the twist
+    ("yarn.length=0.01", "protocol.twist_turns", "at most 0.637 turns"),  # a yarn longer than wide: the twist
     (".n_fibres=20", "--set", "must look like section.key=value, here yarn.n_fibres=20"),
     ("yarn.=3", "--set", "e.g. yarn.n_fibres=20"),
     ("yarn.n_fibers=10", "yarn.n_fibers", "unknown key"),

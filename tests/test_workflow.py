@@ -17,7 +17,7 @@ pytest.importorskip("snakemake")
 ROOT = Path(__file__).resolve().parent.parent
 SNAKEFILE = ROOT / "workflows" / "Snakefile"
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(SNAKEFILE)]
-TINY = '["yarn.n_fibres=4", "yarn.length_over_radius=20", "numerics.dump_interval=0", ' \
+TINY = '["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e-4", "numerics.dump_interval=0", ' \
        '"numerics.calibrate_friction=false"]'
 
 

@@ -36,6 +36,7 @@ import pandas as pd
 
 from . import model
 from .config import Config, read_toml
+from .files import read_text, run_file
 from .measure import measure_twist, peak_tension
 
 #: The paper's collapse coefficient for its simulations, ln(T_M/T_0) = 0.75 H with
@@ -70,9 +71,11 @@ def check_dump(path: Path) -> None:
     full disk, leaves a file cut short, which MDAnalysis reports only as an IndexError."""
     name = path.name
     try:
-        text = path.read_text()
+        text = read_text(path)
     except UnicodeDecodeError:
         raise SkipRun(f"{name} is not a text dump (not UTF-8)") from None
+    except (OSError, EOFError) as exc:  # a gzipped copy cut short, or not gzip at all
+        raise SkipRun(f"{name} cannot be read: {exc}") from None
     if not text:
         raise SkipRun(f"{name} is empty")
     if not text.endswith("\n"):
@@ -139,18 +142,21 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         raise SkipRun(f"result.json is not valid JSON ({exc})") from None
     if result.get("status") != "done":
         raise SkipRun(f"{result.get('status', 'unknown status')}: {result.get('error', 'no reason recorded')}")
+    # the files as a run wrote them, or their gzipped copies (as validation/ commits them)
+    files = {name: run_file(folder, name) for name in ("twist_end.lammpstrj", "separate_end.lammpstrj",
+                                                       "history_separate.csv", "separate_end_bonds.dump")}
     for name in ("twist_end.lammpstrj", "separate_end.lammpstrj", "history_separate.csv"):
-        if not (folder / name).exists():
+        if not files[name].exists():
             raise SkipRun(f"{name} is missing")
     raw_config = read_toml(folder / "config.toml")
     cfg = Config.from_dict(raw_config)
     d = cfg.yarn.fibre_diameter
     staple = cfg.yarn.staple
-    positions, fibre, brush = read_positions(folder / "twist_end.lammpstrj")
+    positions, fibre, brush = read_positions(files["twist_end.lammpstrj"])
     twist = measure_twist(positions, fibre, d, fibre_length=staple)
-    at_peak_positions, _, _ = read_positions(folder / "separate_end.lammpstrj")
+    at_peak_positions, _, _ = read_positions(files["separate_end.lammpstrj"])
     at_peak = measure_twist(at_peak_positions, fibre, d, fibre_length=staple)
-    history = pd.read_csv(folder / "history_separate.csv")
+    history = pd.read_csv(files["history_separate.csv"])
     beads = result["beads"]
     t0 = beads["stretching_tension"]
     n = cfg.yarn.n_fibres
@@ -183,11 +189,11 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         "eq7b_ln": math.log(model.amplification_staple(H)) if staple else math.nan,
         "steps": sum(result["steps"].values()), "wall_time_s": sum(v or 0 for v in result["wall_time_s"].values()),
     }
-    if profiles and not staple and (folder / "separate_end_bonds.dump").exists():
+    if profiles and not staple and files["separate_end_bonds.dump"].exists():
         from .tension import local_exponents, read_bond_dump, tension_profiles
 
-        check_dump(folder / "separate_end_bonds.dump")
-        bonds = read_bond_dump(folder / "separate_end_bonds.dump")
+        check_dump(files["separate_end_bonds.dump"])
+        bonds = read_bond_dump(files["separate_end_bonds.dump"])
         fibre_brush = np.array([brush[fibre == k][0] for k in range(n)])
         exps = local_exponents(tension_profiles(at_peak_positions, fibre, bonds), at_peak.fibre_twist, L,
                                brush=fibre_brush)

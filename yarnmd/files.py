@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
 import os
@@ -47,3 +48,20 @@ def _finite(obj):
     if isinstance(obj, (list, tuple)):
         return [_finite(v) for v in obj]
     return obj
+
+
+def read_text(path: str | Path) -> str:
+    """The text of ``path``, gunzipped if its name ends in .gz (committed run files are)."""
+    path = Path(path)
+    if path.suffix == ".gz":
+        with gzip.open(path, "rt", encoding="utf-8") as fh:
+            return fh.read()
+    return path.read_text()
+
+
+def run_file(folder: str | Path, name: str) -> Path:
+    """``folder / name``, or its gzipped copy ``name.gz`` when only that exists."""
+    plain = Path(folder) / name
+    packed = plain.with_name(name + ".gz")
+    return packed if not plain.exists() and packed.exists() else plain
+

@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .files import read_text
+
 
 #: A fibre twisted by less than this (rad) over the yarn counts as untwisted.
 UNTWISTED = 0.1
@@ -29,8 +31,7 @@ def read_bond_dump(path: str | Path) -> pd.DataFrame:
 
     Columns: atom1, atom2 (1-based atom IDs), length (m), tension (N, = -force).
     """
-    path = Path(path)
-    lines = path.read_text().splitlines()
+    lines = read_text(path).splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("ITEM: ENTRIES")) + 1
     data = np.loadtxt(lines[start:], ndmin=2)
     return pd.DataFrame({"atom1": data[:, 1].astype(int), "atom2": data[:, 2].astype(int),

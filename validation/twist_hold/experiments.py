@@ -60,6 +60,10 @@ VARIANTS = {
     "N20_mu1/grips_rate_x2": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.04"]),
     "N20_mu1/tension_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"tension\"", "protocol.loading_rate=0.01"]),
     "N20_mu1/prestrain1e-4": ("N20_mu1", ["protocol.prestrain=1e-4"]),
+    # prestrain 1e-4 with the loading rate scaled to the same transverse time: the
+    # transverse wave speed sqrt(t_0 / lambda) is sqrt(10) slower, so the rate is 0.02 / sqrt(10)
+    "N20_mu1/grips_prestrain1e-4_rate_x0.32": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.prestrain=1e-4",
+                                                          "protocol.loading_rate=0.0063"]),
     # not run yet (each costs 15 to 30 min on one core here)
     "N40_mu05/tension": ("N40_mu05", ["protocol.twist_hold=\"tension\""]),
     "N40_mu05/grips_rate_x0.5": ("N40_mu05", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.01"]),
