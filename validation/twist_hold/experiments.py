@@ -29,6 +29,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from yarnmd.files import run_file
+
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "runs"
 
@@ -176,7 +178,7 @@ def table() -> pd.DataFrame:
         r = json.loads(f.read_text())
         row = {"variant": name, "change": " ".join(overrides) or "(old protocol)", "status": r.get("status")}
         if r.get("status") == "done":
-            hist = pd.read_csv(path / "history_separate.csv")
+            hist = pd.read_csv(run_file(path, "history_separate.csv"))  # or its committed .gz
             quasi = hist[hist.phase == "quasi-static"] if "phase" in hist else hist
             row.update({
                 "ln_TM_T0": r["ln_T_M_over_T0"], "eq2_ln": math.log(r["eq2_T_M_over_T0"]),

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Commit the finished runs under a validation folder compressed: for every run folder with a
+# result.json (done or failed), its result.json, config.toml and run.done as they are, and
+# gzipped copies (name.gz, which yarnmd analyze reads) of its histories, end frames and end
+# bond dump; never restarts, data files or trajectories. Then the folder's own files.
+#   bash validation/commit_packed.sh validation/fig2c runs/points "message"
+set -euo pipefail
+cd "$1"
+for run in "$2"/*/; do
+  [ -f "$run/result.json" ] || continue
+  for f in "$run"history_*.csv "$run"twist_end.lammpstrj "$run"separate_end.lammpstrj "$run"separate_end_bonds.dump; do
+    [ -f "$f" ] || continue
+    [ -f "$f.gz" ] && [ "$f.gz" -nt "$f" ] || gzip -9 -n -c "$f" > "$f.gz"
+    git add -f -- "$f.gz"
+  done
+  git add -f -- "$run"result.json "$run"config.toml
+  [ -f "$run/run.done" ] && git add -f -- "$run/run.done"
+done
+for f in sweep*.toml *.py RESULTS.md table.md table.csv series_table.md summary.json summary.csv fig*.png fig*.pdf; do
+  [ -e "$f" ] && git add -- "$f"
+done
+[ -d analysis ] && git add -f -- analysis
+git commit -q -m "${3:-$1: finished runs}" && echo "committed $(ls "$2"/*/result.json | wc -l) runs of $1"
