@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 def orthoradial_fixes(sim, prefix: str, top: str, bottom: str, coefficient: str) -> list[str]:
     """Fixes adding s = coefficient * r on the ``top`` ends (+e_phi) and the ``bottom`` ends
@@ -82,9 +84,19 @@ class EndShear(TwistHold):
 
 
 class TensionShear(TwistHold):
-    """The pulled ends' s grows with their tension, s = (t / t_0) s_0; the free ends keep s_0."""
+    """The pulled ends' s grows with their tension, s = (t / t_0) t_0 r_0 theta / L; the free
+    ends keep s_0 = t_0 r theta / L.
+
+    The lever arm r_0 of each pulled end is its distance from the axis when the separation
+    started, kept fixed: with s proportional to the current r instead, an end that moved out
+    was pushed harder around the axis and moved further out (R grew by 21 % by t_M at N = 20,
+    mu_m = 1, 3.02 turns).
+    """
 
     name = "tension"
+
+    def __init__(self):
+        self.lever = None  # {end bead id: r_0 (m)}, set at the first apply
 
     def apply(self, sim):
         if not twisted(sim):
@@ -92,8 +104,18 @@ class TensionShear(TwistHold):
         k0 = shear_coefficient(sim)
         t0 = sim.beads.stretching_tension
         free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{k0:.10g}")
+        g = sim.geometry
+        if self.lever is None:
+            x = sim.positions()
+            axis = x[:, :2].mean(axis=0)
+            ends = np.concatenate([g.bottom_ends[g.brush[g.fibre[g.bottom_ends]] == 0],
+                                   g.top_ends[g.brush[g.fibre[g.top_ends]] == 1]])
+            self.lever = {int(i) + 1: float(np.hypot(*(x[i, :2] - axis))) for i in ends}
+        sim.engine.command("fix pulled_lever all property/atom d_pulled_lever")
+        sim.engine.command("\n".join(f"set atom {i} d_pulled_lever {r:.17g}" for i, r in self.lever.items()))
         pulled = orthoradial_fixes(sim, "pulled_twist", "top_B", "bottom_A",
-                                   f"{k0:.10g}*(1+v_extra_tension/{t0:.10g})")
+                                   f"{k0:.10g}*(1+v_extra_tension/{t0:.10g})*d_pulled_lever"
+                                   f"/(sqrt((x-v_yarn_xc)^2+(y-v_yarn_yc)^2)+1e-12)")
         return free + pulled
 
 
