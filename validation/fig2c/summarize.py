@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from yarnmd.analysis import PAPER_ALPHA, Analysis, fit_twist_law
 
@@ -31,16 +32,22 @@ def main():
     base = table[np.isclose(table["loading_rate"], BASE_RATE) & np.isclose(table["L_over_R_nominal"], 60)
                  & (table["mu_m"] > 0)]
     series = {}
-    for (n, mu), rows in base.groupby(["N", "mu_m"]):
+    for (hold, n, mu), rows in base.groupby(["twist_hold", "N", "mu_m"]):
+        if hold != "grips":  # the untwisted runs of each friction belong to every hold
+            rows = pd.concat([rows, base[(base["twist_hold"] == "grips") & (base["N"] == n) & (base["mu_m"] == mu)
+                                         & (base["theta_nominal"] == 0)]])
         fit = fit_twist_law(rows)
-        series[f"N={n}, mu_m={mu:g}"] = {**fit.as_dict(), "points": len(rows),
-                                          "H_max": float(rows["H"].max()),
-                                          "ln_max": float(rows["ln_T_M_over_T0"].max())}
-    overall = fit_twist_law(base).as_dict() if len(base) else None
+        series[f"{hold}: N={n}, mu_m={mu:g}"] = {**fit.as_dict(), "points": len(rows),
+                                                  "H_max": float(rows["H"].max()),
+                                                  "ln_max": float(rows["ln_T_M_over_T0"].max())}
+    overall = {}
+    for hold, rows in base.groupby("twist_hold"):
+        overall[hold] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
+                         "ln_max": float(rows["ln_T_M_over_T0"].max())}
     # the quasi-static check: each slower run against the same point at the base rate
     rate_checks = []
     for _, slow in table[table["loading_rate"] < BASE_RATE].iterrows():
-        same = base[(base["N"] == slow["N"]) & np.isclose(base["mu_m"], slow["mu_m"])
+        same = base[(base["twist_hold"] == slow["twist_hold"]) & (base["N"] == slow["N"]) & np.isclose(base["mu_m"], slow["mu_m"])
                     & np.isclose(base["theta_nominal"], slow["theta_nominal"])]
         if len(same):
             ref = same.iloc[0]
@@ -55,12 +62,9 @@ def main():
                "untwisted": untwisted, "frictionless": frictionless,
                "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
-    lines = ["| series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | rms vs eq. 6b |",
+    lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | rms vs eq. 6b |",
              "|---|---|---|---|---|---|---|---|---|"]
-    rows = list(series.items())
-    if overall:
-        rows.append(("all, L/R = 60", {**overall, "H_max": float(base["H"].max()),
-                                       "ln_max": float(base["ln_T_M_over_T0"].max())}))
+    rows = list(series.items()) + [(f"{hold}: all, L/R = 60", f) for hold, f in overall.items()]
     for name, f in rows:
         lines.append(f"| {name} | {f['n_twisted']} | {f['H_max']:.2f} | {f['ln_max']:.2f} | {f['alpha']:.3f} | "
                      f"{f['alpha_stderr']:.3f} | {f['alpha_over_paper']:.0%} | {f['rms_residual_eq2']:.2f} | "
