@@ -37,13 +37,15 @@ def load_runs():
         prestrain = r["config"]["protocol"]["prestrain"]
         t_r = r["rupture_strain"] / prestrain
         rows.append({
+            # yarnmd before 0.4 held the twist by a fixed end shear; 0.4's sweep_3 by grips
+            "twist_hold": r["config"]["protocol"].get("twist_hold", "shear"),
             "run": name, "N": r["N"], "mu_m": r["mu_m"], "eps_r": r["rupture_strain"],
             "prestrain": prestrain, "t_r_over_t0": t_r,
             "theta_turns": r["theta_turns"], "gamma": r["gamma"], "H": r["H"],
             "T_M_over_T0": r["T_M_over_T0"], "T_M_over_t_r": r["T_M_over_T0"] / t_r,
             "failure_mode": r["failure_mode"], "broken_bonds": r["broken_bonds"],
         })
-    return pd.DataFrame(rows).sort_values(["N", "eps_r", "H"], ignore_index=True)
+    return pd.DataFrame(rows).sort_values(["twist_hold", "N", "eps_r", "H"], ignore_index=True)
 
 
 def locate_h_c(s):
@@ -65,7 +67,7 @@ def main():
     columns = {"theta_turns": "theta (turns)", "gamma": "gamma", "H": "H", "T_M_over_T0": "T_M/T_0",
                "T_M_over_t_r": "T_M/t_r", "failure_mode": "failure mode", "broken_bonds": "broken bonds"}
     sections, summary = [], []
-    for (n, eps_r), s in runs.groupby(["N", "eps_r"]):
+    for (hold, n, eps_r), s in runs.groupby(["twist_hold", "N", "eps_r"]):
         t_r = s.t_r_over_t0.iloc[0]
         assert np.allclose(s.t_r_over_t0, t_r), f"N={n}, eps_r={eps_r:g}: mixed prestrains"
         last_slide, first_break, exceptions = locate_h_c(s)
@@ -76,14 +78,14 @@ def main():
         if len(exceptions):
             where += "; sliding above the first breaking run (exceptions): " + ", ".join(
                 f"H = {e.H:.3g} (T_M/T_0 = {e.T_M_over_T0:.3g})" for e in exceptions.itertuples())
-        title = f"## N = {n}, eps_r = {eps_r:g} (t_r = {t_r:g} t_0, mu_m = {s.mu_m.iloc[0]:g})"
+        title = f"## twist hold {hold}: N = {n}, eps_r = {eps_r:g} (t_r = {t_r:g} t_0, mu_m = {s.mu_m.iloc[0]:g})"
         shown = s[list(columns)].copy()
         numeric = ["theta_turns", "gamma", "H"]  # the untwisted runs carry round-off like 1e-17
         shown[numeric] = shown[numeric].where(shown[numeric].abs() > 1e-9, 0.0)
         table = shown.rename(columns=columns).to_markdown(index=False, floatfmt=".3g")
         sections.append(f"{title}\n\n{table}\n\n{where}\n")
         summary.append({
-            "N": n, "eps_r": eps_r, "t_r/t_0": t_r,
+            "twist hold": hold, "N": n, "eps_r": eps_r, "t_r/t_0": t_r,
             "last sliding H": last_slide, "first breaking H": first_break,
             "eq. 6b H_c": inverse_amplification(t_r, amplification_continuous),
             "eq. 2 H_c": np.log(t_r) / 0.75,
@@ -101,10 +103,10 @@ def main():
 
 def plot(runs):
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    for i, ((n, eps_r), s) in enumerate(runs.groupby(["N", "eps_r"])):
+    for i, ((hold, n, eps_r), s) in enumerate(runs.groupby(["twist_hold", "N", "eps_r"])):
         colour = f"C{i}"
         t_r = s.t_r_over_t0.iloc[0]
-        label = f"N = {n}, $\\epsilon_r$ = {eps_r:g}"
+        label = f"{hold}, N = {n}, $\\epsilon_r$ = {eps_r:g}"
         slide, brk = s[s.failure_mode == "sliding"], s[s.failure_mode == "breaking"]
         if len(slide):
             ax.plot(slide.H, slide.T_M_over_T0, "o", color=colour, label=f"{label}, sliding")

@@ -52,7 +52,7 @@ SEPARATION_KEYS = {"protocol.loading_rate", "protocol.sliding_factor", "protocol
 VARIANTS = {
     "N20_mu1/base": ("N20_mu1", []),
     "N20_mu1/grips": ("N20_mu1", ["protocol.twist_hold=\"grips\""]),
-    "N20_mu1/tension": ("N20_mu1", ["protocol.twist_hold=\"tension\""]),
+    "N20_mu1/tension_current_r": ("N20_mu1", ["protocol.twist_hold=\"tension\""]),
     "N40_mu05/base": ("N40_mu05", []),
     "N20_mu1/grips_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.01"]),
     "N40_mu05/grips": ("N40_mu05", ["protocol.twist_hold=\"grips\""]),
@@ -60,19 +60,27 @@ VARIANTS = {
     "N20_mu1/rate_x0.5": ("N20_mu1", ["protocol.loading_rate=0.01"]),
     "N20_mu1/grips_prestrain1e-4": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.prestrain=1e-4"]),
     "N20_mu1/grips_rate_x2": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.04"]),
-    "N20_mu1/tension_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"tension\"", "protocol.loading_rate=0.01"]),
+    "N20_mu1/tension_current_r_rate_x0.5": ("N20_mu1", ["protocol.twist_hold=\"tension\"", "protocol.loading_rate=0.01"]),
     "N20_mu1/prestrain1e-4": ("N20_mu1", ["protocol.prestrain=1e-4"]),
     # prestrain 1e-4 with the loading rate scaled to the same transverse time: the
     # transverse wave speed sqrt(t_0 / lambda) is sqrt(10) slower, so the rate is 0.02 / sqrt(10)
     "N20_mu1/grips_prestrain1e-4_rate_x0.32": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "protocol.prestrain=1e-4",
                                                           "protocol.loading_rate=0.0063"]),
     # not run yet (each costs 15 to 30 min on one core here)
+    "N40_mu05/tension_current_r": ("N40_mu05", ["protocol.twist_hold=\"tension\""]),
+    # the tension hold as it is now (lever arm fixed at the separation's start)
+    "N20_mu1/tension": ("N20_mu1", ["protocol.twist_hold=\"tension\""]),
     "N40_mu05/tension": ("N40_mu05", ["protocol.twist_hold=\"tension\""]),
     "N40_mu05/grips_rate_x0.5": ("N40_mu05", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.01"]),
     "N20_mu1/grips_spacing_d4": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "yarn.bead_spacing=2.5e-4"]),
 }
+#: Variants that ran with a version of the code that is gone: 'tension' with the lever arm of
+#: each pulled end its current radius (before commit 0bf1686, which fixed it at the radius
+#: the end had when the separation started). They cannot be rerun; their folders are the record.
+HISTORICAL = {"N20_mu1/tension_current_r", "N20_mu1/tension_current_r_rate_x0.5", "N40_mu05/tension_current_r"}
+
 #: The variants ``run`` runs when none are named (the rest are run by name).
-DEFAULT_RUN = list(VARIANTS)[:12]
+DEFAULT_RUN = [n for n in list(VARIANTS)[:15] if n not in HISTORICAL]
 
 
 def folder(name: str) -> Path:
@@ -135,6 +143,8 @@ def run_variant(name: str) -> str:
     target = folder(name)
     if _done(target):
         return f"{name}: done"
+    if name in HISTORICAL:
+        return f"{name}: ran with code that is gone; not rerun"
     if name.endswith("/base") or target.exists():
         if not target.exists():
             _yarnmd("build", "-o", str(target), *_sets(COMMON + POINTS[point]))
@@ -176,7 +186,8 @@ def table() -> pd.DataFrame:
         if not f.exists():
             continue
         r = json.loads(f.read_text())
-        row = {"variant": name, "change": " ".join(overrides) or "(old protocol)", "status": r.get("status")}
+        row = {"variant": name, "change": " ".join(overrides) or "(old protocol)", "status": r.get("status"),
+               "twist_hold": r["config"]["protocol"].get("twist_hold", "shear")}
         if r.get("status") == "done":
             hist = pd.read_csv(run_file(path, "history_separate.csv"))  # or its committed .gz
             quasi = hist[hist.phase == "quasi-static"] if "phase" in hist else hist
@@ -193,7 +204,7 @@ def table() -> pd.DataFrame:
         rows.append(row)
     df = pd.DataFrame(rows)
     df.to_csv(HERE / "table.csv", index=False, float_format="%.5g")
-    cols = ["variant", "ln_TM_T0", "eq2_ln", "eq6b_ln", "H", "theta_twist", "theta_t_M", "R_twist_mm",
+    cols = ["variant", "twist_hold", "ln_TM_T0", "eq2_ln", "eq6b_ln", "H", "theta_twist", "theta_t_M", "R_twist_mm",
             "R_t_M_mm", "ln_t_quarter_sliding", "separate_steps", "separate_wall_s"]
     done = df[df.status == "done"][cols] if "ln_TM_T0" in df else df
     (HERE / "table.md").write_text(done.to_markdown(index=False, floatfmt=".3g") + "\n")
