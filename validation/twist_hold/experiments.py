@@ -40,7 +40,8 @@ POINTS = {
     "N40_mu05": ["yarn.n_fibres=40", "material.friction=0.5", "protocol.twist_turns=4.27"],
 }
 COMMON = ["yarn.length_over_radius=60", "yarn.bead_spacing=5e-4", "numerics.dump_interval=0",
-          "protocol.loading_schedule=\"constant\"", "numerics.calibrate_friction=false"]
+          "protocol.loading_schedule=\"constant\"", "numerics.calibrate_friction=false",
+          "protocol.twist_hold=\"shear\""]  # the old protocol, pinned: the default became grips
 
 #: Config keys read only by the separation stage: a variant changing only these branches
 #: from the point's twisted yarn.
