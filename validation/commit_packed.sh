@@ -8,6 +8,10 @@ set -euo pipefail
 cd "$1"
 for run in "$2"/*/; do
   [ -f "$run/result.json" ] || continue
+  # a run committed before (and unchanged since) is left as it was committed
+  if git ls-files --error-unmatch "$run/result.json" > /dev/null 2>&1 && git diff --quiet -- "$run/result.json"; then
+    continue
+  fi
   for f in "$run"history_*.csv "$run"twist_end.lammpstrj "$run"separate_end.lammpstrj "$run"separate_end_bonds.dump; do
     [ -f "$f" ] || continue
     [ -f "$f.gz" ] && [ "$f.gz" -nt "$f" ] || gzip -9 -n -c "$f" > "$f.gz"
