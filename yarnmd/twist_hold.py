@@ -12,9 +12,10 @@ of the pulled ends' force decides whether the yarn keeps its twist:
   tan(alpha) = s / t, and the torque on the yarn no longer grows with its tension:
   the yarn untwists under load (at N = 20, mu_m = 1, 3 turns, theta fell from 18.8 to 14.0
   rad by t_M) and the amplification levels off.
-- ``"tension"``: the pulled ends' s grows with their tension, s = t r theta / L, so their
-  end force keeps the direction it had after the twist (tan(alpha) = s / t unchanged); the
-  free ends keep t_0 and s. The torque grows with the load as a static helix needs.
+- ``"tension"``: the pulled ends' s grows with their tension, s = (t / t_0) t_0 r_0 theta / L,
+  so their end force keeps the direction it had after the twist (tan(alpha) = s / t
+  unchanged); the free ends keep t_0 and s. The torque grows with the load as a static
+  helix needs, but the pulled ends spread out once fibres slide (see TensionShear).
 - ``"grips"``: the pulled ends are held in x and y and are free along z, where the
   tension t pulls them, as the jaws of the paper's experiments hold the fibres; the free
   ends keep t_0 and s. The grips give whatever orthoradial (and radial) force holds them.
@@ -88,9 +89,11 @@ class TensionShear(TwistHold):
     ends keep s_0 = t_0 r theta / L.
 
     The lever arm r_0 of each pulled end is its distance from the axis when the separation
-    started, kept fixed: with s proportional to the current r instead, an end that moved out
-    was pushed harder around the axis and moved further out (R grew by 21 % by t_M at N = 20,
-    mu_m = 1, 3.02 turns).
+    started, kept fixed (with the current r instead, an end that moved out was pushed
+    harder). Even so this hold is unstable once fibres slide: an end sliding with its
+    fibre moves along the tangent of its circle, its radius grows, and the tangential
+    force, growing with t, drives it on (R +52 % by t_M at N = 20, mu_m = 1, 3.02 turns;
+    beads flew off in 4 of 8 probe-schedule runs at large H). Grips are the default.
     """
 
     name = "tension"
