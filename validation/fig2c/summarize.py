@@ -40,10 +40,10 @@ def main():
         series[f"{hold}: N={n}, mu_m={mu:g}"] = {**fit.as_dict(), "points": len(rows),
                                                   "H_max": float(rows["H"].max()),
                                                   "ln_max": float(rows["ln_T_M_over_T0"].max())}
-    overall = {}
-    for hold, rows in base.groupby("twist_hold"):
-        overall[hold] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
-                         "ln_max": float(rows["ln_T_M_over_T0"].max())}
+    overall = {}  # every friction together, per hold and N
+    for (hold, n), rows in base.groupby(["twist_hold", "N"]):
+        overall[f"{hold}: N={n}, all mu_m"] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
+                                               "ln_max": float(rows["ln_T_M_over_T0"].max())}
     # the quasi-static check: each slower run against the same point at the base rate
     rate_checks = []
     for _, slow in table[table["loading_rate"] < BASE_RATE].iterrows():
@@ -64,7 +64,7 @@ def main():
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | rms vs eq. 6b |",
              "|---|---|---|---|---|---|---|---|---|"]
-    rows = list(series.items()) + [(f"{hold}: all, L/R = 60", f) for hold, f in overall.items()]
+    rows = list(series.items()) + list(overall.items())
     for name, f in rows:
         lines.append(f"| {name} | {f['n_twisted']} | {f['H_max']:.2f} | {f['ln_max']:.2f} | {f['alpha']:.3f} | "
                      f"{f['alpha_stderr']:.3f} | {f['alpha_over_paper']:.0%} | {f['rms_residual_eq2']:.2f} | "
