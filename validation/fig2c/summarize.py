@@ -56,10 +56,20 @@ def main():
                                 "loading_rate": float(slow["loading_rate"]),
                                 "ln_base": float(ref["ln_T_M_over_T0"]), "ln_slow": float(slow["ln_T_M_over_T0"]),
                                 "change": float(slow["ln_T_M_over_T0"] / ref["ln_T_M_over_T0"] - 1)})
+    # fig. 2(b): one twist at several lengths; ln = alpha mu_m theta^2 R / L predicts ln * L / R constant
+    lengths = []
+    for (hold, n, mu, theta), rows in table[table["theta_nominal"] > 0].groupby(
+            ["twist_hold", "N", "mu_m", "theta_nominal"]):
+        if rows["L_over_R_nominal"].round().nunique() < 2:
+            continue
+        for _, r in rows.sort_values("L_over_R").iterrows():
+            lengths.append({"twist_hold": hold, "N": int(n), "mu_m": float(mu), "L_over_R": float(r["L_over_R"]),
+                            "theta": float(r["theta"]), "H": float(r["H"]), "ln": float(r["ln_T_M_over_T0"]),
+                            "eq2_ln": float(r["eq2_ln"]), "ln_over_H": float(r["ln_T_M_over_T0"] / r["H"])})
     untwisted = table[table["theta_nominal"] == 0][["N", "mu_m", "T_M_over_T0"]].to_dict("records")
     frictionless = table[table["mu_m"] == 0][["N", "theta_turns", "T_M_over_T0"]].to_dict("records")
     summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "rate_checks": rate_checks,
-               "untwisted": untwisted, "frictionless": frictionless,
+               "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths,
                "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | rms vs eq. 6b |",
@@ -73,6 +83,10 @@ def main():
     for c in rate_checks:
         lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['H']:.2f} | "
                      f"{c['ln_base']:.3f} | {c['ln_slow']:.3f} | {c['change']:+.1%} |")
+    lines += ["", "| fig. 2(b): L/R | hold, N, mu_m | theta (rad) | H | ln(T_M/T_0) | eq. 2 | ln / H |",
+              "|---|---|---|---|---|---|---|"]
+    lines += [f"| {c['L_over_R']:.1f} | {c['twist_hold']}, {c['N']}, {c['mu_m']:g} | {c['theta']:.2f} | {c['H']:.2f} | "
+              f"{c['ln']:.2f} | {c['eq2_ln']:.2f} | {c['ln_over_H']:.2f} |" for c in lengths]
     lines += ["", "| no amplification expected | T_M/T_0 |", "|---|---|"]
     lines += [f"| untwisted, N={u['N']}, mu_m={u['mu_m']:g} | {u['T_M_over_T0']:.3f} |" for u in untwisted]
     lines += [f"| no friction, N={u['N']}, {u['theta_turns']:.2f} turns | {u['T_M_over_T0']:.3f} |" for u in frictionless]
