@@ -56,3 +56,14 @@ def test_grips_invent_no_amplification(tmp_path, overrides):
     # measured: 1.06 (untwisted; the chunk granularity of the detection) and 1.02 (no friction)
     r = _run(tmp_path, "g", "protocol.twist_hold=grips", *overrides)
     assert r["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
+
+
+def test_with_grips_t_M_converges_as_the_loading_rate_falls(tmp_path):
+    # measured on this yarn (constant schedule): ln = 1.079, 1.000, 0.955 at 0.04, 0.02, 0.01
+    # per L/c: each halving moves ln by less (-7.4 %, then -4.5 %), and by < 5 % at the default
+    ln = {rate: _run(tmp_path, f"rate{rate}", "protocol.twist_turns=1", "protocol.twist_hold=grips",
+                     f"protocol.loading_rate={rate}")["ln_T_M_over_T0"] for rate in (0.04, 0.02, 0.01)}
+    fast, default, slow = ln[0.04] / ln[0.02] - 1, ln[0.02], ln[0.01] / ln[0.02] - 1
+    assert default > 0.5  # a twisted, amplifying yarn
+    assert abs(slow) < 0.05
+    assert abs(slow) < abs(fast)
