@@ -124,6 +124,20 @@ def read_positions(dump: Path):
     return positions, fibre, brush
 
 
+def _json_object(path: Path) -> dict:
+    """The JSON object in ``path``; SkipRun naming the file and what is wrong otherwise."""
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SkipRun(f"{path.name} is not valid JSON ({exc})") from None
+    except UnicodeDecodeError:
+        raise SkipRun(f"{path.name} is not text (not UTF-8)") from None
+    if not isinstance(data, dict):
+        kind = {list: "an array", str: "a string", bool: "a boolean", type(None): "null"}.get(type(data), "a number")
+        raise SkipRun(f"{path.name} is JSON but {kind}, not the object yarnmd writes")
+    return data
+
+
 def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     """One row of the results table for the run in ``folder``; raises SkipRun if it cannot."""
     folder = Path(folder)
@@ -134,12 +148,9 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     result_file = folder / "result.json"
     if not result_file.exists():
         state = folder / "state.json"
-        done = list(json.loads(state.read_text())["stages"]) if state.exists() else []
+        done = list(_json_object(state).get("stages") or []) if state.exists() else []
         raise SkipRun(f"not finished (stages done: {', '.join(done) or 'none'})")
-    try:
-        result = json.loads(result_file.read_text())
-    except json.JSONDecodeError as exc:
-        raise SkipRun(f"result.json is not valid JSON ({exc})") from None
+    result = _json_object(result_file)
     if result.get("status") != "done":
         raise SkipRun(f"{result.get('status', 'unknown status')}: {result.get('error', 'no reason recorded')}")
     # the files as a run wrote them, or their gzipped copies (as validation/ commits them)

@@ -92,9 +92,13 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
     geometry = build_geometry(cfg.yarn, cfg.protocol.twist_turns)
     beads = BeadModel.from_config(cfg)
     parent = directory.absolute().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    remove_stale_staging(parent)
-    staging = Path(tempfile.mkdtemp(dir=parent, prefix=f".{directory.name}.", suffix=STAGING_SUFFIX))
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_staging(parent)
+        staging = Path(tempfile.mkdtemp(dir=parent, prefix=f".{directory.name}.", suffix=STAGING_SUFFIX))
+    except OSError as exc:
+        raise YarnmdError(f"build: cannot create {str(directory)!r} in {str(parent)!r}: "
+                          f"{exc.strerror or exc}") from None
     lock = None
     try:
         lock = open(staging / STAGING_LOCK, "w")

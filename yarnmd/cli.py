@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from . import __version__, model
-from .errors import YarnmdError
+from .errors import UsageError, YarnmdError, os_error_text
 
 
 def _add_config_args(p: argparse.ArgumentParser) -> None:
@@ -205,6 +205,10 @@ def run_analyze(args) -> int:
     from .files import json_line
     from .report import summary_lines
 
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():  # before the runs are read, not after
+        raise UsageError(f"analyze: -o {str(out)!r} is a file; -o names a folder for results.csv, fit.json, "
+                         "figures and report.md")
     a = Analysis(args.runs).compute()
     report = a.write(args.output, figures=not args.no_figures)
     if args.json:
@@ -243,6 +247,11 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"yarnmd: {exc}", file=sys.stderr)
         return exc.exit_status
+    except OSError as exc:  # a folder that cannot be written, a disk that is full: one line, not a trace
+        if args.traceback:
+            raise
+        print(f"yarnmd: {args.verb}: {os_error_text(exc)}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("yarnmd: interrupted", file=sys.stderr)
         return 130

@@ -35,3 +35,20 @@ class GeometryError(YarnmdError):
     """The yarn cannot be built as asked (for example, fibres that do not pack)."""
 
     exit_status = 2
+
+
+class UsageError(YarnmdError):
+    """A command-line argument is not allowed (for example an output folder that is a file)."""
+
+    exit_status = 2
+
+
+def os_error_text(exc: OSError) -> str:
+    """One line for an OSError: the path(s) it names, quoted, and the cause."""
+    cause = exc.strerror or str(exc) or type(exc).__name__
+    if exc.filename is None:
+        return cause
+    where = repr(str(exc.filename))
+    if getattr(exc, "filename2", None):
+        where += f" -> {str(exc.filename2)!r}"
+    return f"{where}: {cause}"

@@ -35,7 +35,7 @@ from .beads import BeadModel
 from .build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE
 from .config import Config, load_config
 from .engine import Engine, EngineError
-from .errors import YarnmdError
+from .errors import YarnmdError, os_error_text
 from .files import atomic_write_json, atomic_write_text
 from .geometry import build_geometry
 from .lammps_input import INTEGRATORS
@@ -67,7 +67,11 @@ class FolderLock:
         self.fh = None
 
     def __enter__(self):
-        self.fh = open(self.path, "a+")
+        try:
+            self.fh = open(self.path, "a+")
+        except OSError as exc:
+            raise RunFolderError(f"run: cannot lock the run folder: {os_error_text(exc)} (a run writes into its "
+                                 "folder: it must be writable)") from None
         try:
             fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -86,6 +90,19 @@ class FolderLock:
         self.fh.close()
 
 
+def read_json_object(path: Path) -> dict:
+    """The JSON object in ``path`` (state.json, result.json); RunFolderError naming it otherwise."""
+    import json
+
+    try:
+        data = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise RunFolderError(f"run: {str(path)!r} is not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise RunFolderError(f"run: {str(path)!r} is JSON but not an object ({type(data).__name__})")
+    return data
+
+
 class RunState:
     """Which stages are done and what they measured; kept in state.json."""
 
@@ -93,9 +110,10 @@ class RunState:
         self.path = directory / STATE_FILE
         self.write = write
         if self.path.exists():
-            import json
-
-            self.data = json.loads(self.path.read_text())
+            self.data = read_json_object(self.path)
+            if not isinstance(self.data.get("stages"), dict) or not isinstance(self.data.get("order"), list):
+                raise RunFolderError(f"run: {str(self.path)!r} has no stages and order as yarnmd writes them; "
+                                     "remove it to run every stage again")
         else:
             self.data = {"stages": {}, "order": []}
 
@@ -239,34 +257,43 @@ class Simulation:
 
     def _run_stage(self, stage: Stage, state: RunState) -> None:
         progress = Progress(enabled=self._show_progress())
-        wall = time.perf_counter()
         self.engine = None
         try:
-            self._start(state.last_done(), stage.name)
-            self._dump(stage)
-            stage.setup(self)
-            progress.start(stage.name, self._expected_transits(stage))
-            last_wall, last_step = time.perf_counter(), self.engine.step
-            while True:
-                finished = stage.advance(self)
-                self._check_sane(stage)
-                now = time.perf_counter()
-                rate = abs(self.engine.step - last_step) / max(now - last_wall, 1e-9)
-                last_wall, last_step = now, self.engine.step
-                if self.engine.is_root:
-                    self._write_history(stage)
-                progress.update(stage.transits(self), rate, stage.progress(self))
-                if finished:
-                    break
-            results = stage.teardown(self)
-        except (EngineError, StageError) as exc:
+            self._run_stage_body(stage, state, progress)
+        except (EngineError, StageError, OSError) as exc:
             progress.close()
+            message = str(exc) if isinstance(exc, YarnmdError) else f"stage {stage.name}: {os_error_text(exc)}"
             if is_root():
-                self._write_history(stage)
-                self._record_failure(stage.name, str(exc))
+                try:
+                    self._write_history(stage)
+                except OSError:
+                    pass
+                self._record_failure(stage.name, message)
             if self.engine is not None:
                 self.engine.close()
-            raise
+            if isinstance(exc, YarnmdError):
+                raise
+            raise RunFolderError(message) from exc
+
+    def _run_stage_body(self, stage: Stage, state: RunState, progress: Progress) -> None:
+        wall = time.perf_counter()
+        self._start(state.last_done(), stage.name)
+        self._dump(stage)
+        stage.setup(self)
+        progress.start(stage.name, self._expected_transits(stage))
+        last_wall, last_step = time.perf_counter(), self.engine.step
+        while True:
+            finished = stage.advance(self)
+            self._check_sane(stage)
+            now = time.perf_counter()
+            rate = abs(self.engine.step - last_step) / max(now - last_wall, 1e-9)
+            last_wall, last_step = now, self.engine.step
+            if self.engine.is_root:
+                self._write_history(stage)
+            progress.update(stage.transits(self), rate, stage.progress(self))
+            if finished:
+                break
+        results = stage.teardown(self)
         progress.close()
         results["wall_time_s"] = time.perf_counter() - wall
         engine = self.engine
@@ -339,7 +366,10 @@ class Simulation:
     def _record_failure(self, stage: str, message: str) -> None:
         result = self._result_base(self.state)
         result.update({"status": "failed", "failed_stage": stage, "error": message})
-        atomic_write_json(self.directory / RESULT_FILE, result)
+        try:
+            atomic_write_json(self.directory / RESULT_FILE, result)
+        except OSError:  # a folder made read-only, a full disk: the error still reaches the user
+            pass
 
     def _result_base(self, state: RunState) -> dict:
         return {"status": "running", "config": self.config.to_dict(), "versions": versions(),
@@ -426,7 +456,7 @@ def _run_mpi(directory: Path, quiet: bool, ranks: int) -> dict:
     proc = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=None if progress else subprocess.PIPE,
                           text=True)
     result_file = directory / RESULT_FILE
-    result = json.loads(result_file.read_text()) if result_file.exists() else {}
+    result = read_json_object(result_file) if result_file.exists() else {}
     if proc.returncode != 0 or result.get("status") != "done":
         said = [line for line in (proc.stderr or "").splitlines() if line.startswith("yarnmd: ")]
         cause = result.get("error") or (said[-1].removeprefix("yarnmd: ") if said else f"exit status {proc.returncode}")
