@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from . import model
+from .build import config_hash
 from .config import Config, read_toml
 from .files import read_text, run_file
 from .measure import measure_twist, peak_tension
@@ -161,6 +162,10 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
             raise SkipRun(f"{name} is missing")
     raw_config = read_toml(folder / "config.toml")
     cfg = Config.from_dict(raw_config)
+    ran = result.get("config_hash")  # results written before result.json had the key are taken as they are
+    if ran is not None and ran != config_hash(cfg):
+        raise SkipRun(f"result.json is of another config (hash {ran}) than config.toml (hash {config_hash(cfg)}): "
+                      "the folder was rebuilt after its run; run it again")
     d = cfg.yarn.fibre_diameter
     staple = cfg.yarn.staple
     positions, fibre, brush = read_positions(files["twist_end.lammpstrj"])

@@ -84,11 +84,7 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
     non-empty folder is refused unless ``force`` (then it is replaced as a whole).
     """
     directory = Path(directory) if directory is not None else default_build_dir(cfg)
-    if directory.exists() and not directory.is_dir():
-        raise YarnmdError(f"build: {str(directory)!r} exists and is not a folder")
-    if directory.is_dir() and any(directory.iterdir()) and not force:
-        raise YarnmdError(f"build: {str(directory)!r} already exists and is not empty; "
-                          "choose another -o DIR or pass --force to replace it")
+    _check_target(directory, force)
     geometry = build_geometry(cfg.yarn, cfg.protocol.twist_turns)
     beads = BeadModel.from_config(cfg)
     parent = directory.absolute().parent
@@ -106,15 +102,69 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
         write_build_files(staging, cfg, geometry, beads, template_dir)
         (staging / STAGING_LOCK).unlink()
         lock.close()
-        if directory.exists():
-            shutil.rmtree(directory)
-        os.replace(staging, directory)
+        _put_in_place(staging, directory, force)
     except BaseException:
         if lock is not None:
             lock.close()
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return Build(directory=directory, config=cfg, geometry=geometry, beads=beads)
+
+
+#: The lock file of a run folder; a live ``yarnmd run`` holds it (see yarnmd.simulation.FolderLock).
+RUN_LOCK = ".yarnmd.lock"
+
+
+def _check_target(directory: Path, force: bool) -> None:
+    if directory.exists() and not directory.is_dir():
+        raise YarnmdError(f"build: {str(directory)!r} exists and is not a folder")
+    if directory.is_dir() and any(p.name != RUN_LOCK for p in directory.iterdir()):
+        if not force:
+            raise YarnmdError(f"build: {str(directory)!r} already exists and is not empty; "
+                              "choose another -o DIR or pass --force to replace it")
+        _refuse_if_running(directory)
+
+
+def _refuse_if_running(directory: Path):
+    """Raise unless no yarnmd run holds ``directory``'s run lock; else return the lock, held, or None."""
+    path = directory / RUN_LOCK
+    try:
+        fh = open(path, "r")
+    except FileNotFoundError:
+        return None
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = fh.read().strip() or "another process"
+        fh.close()
+        raise YarnmdError(f"build: {str(directory)!r} is in use by {holder}; --force does not replace a folder "
+                          "that is running: wait for the run to finish or stop it first") from None
+    return fh
+
+
+def _put_in_place(staging: Path, directory: Path, force: bool) -> None:
+    """Rename ``staging`` to ``directory``, one build at a time per parent, checking again
+    (under that lock) that the target is still free: of two builds into one folder, one wins."""
+    fd = os.open(directory.absolute().parent, os.O_RDONLY | os.O_DIRECTORY)  # the parent folder's own lock
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        if directory.exists() and not force and any(p.name != RUN_LOCK for p in directory.iterdir()):
+            raise YarnmdError(f"build: {str(directory)!r} was built by another yarnmd build meanwhile; "
+                              "choose another -o DIR or pass --force to replace it")
+        run_lock = _refuse_if_running(directory) if directory.is_dir() else None
+        try:
+            if directory.exists():
+                old = staging.with_name(staging.name.removesuffix(STAGING_SUFFIX) + ".old" + STAGING_SUFFIX)
+                os.replace(directory, old)
+                os.replace(staging, directory)
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.replace(staging, directory)
+        finally:
+            if run_lock is not None:
+                run_lock.close()
+    finally:
+        os.close(fd)
 
 
 def remove_stale_staging(parent: Path) -> list[Path]:

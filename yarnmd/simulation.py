@@ -32,7 +32,7 @@ import numpy as np
 
 from . import model
 from .beads import BeadModel
-from .build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE
+from .build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, RUN_LOCK, SETTINGS_FILE, config_hash
 from .config import Config, load_config
 from .engine import Engine, EngineError
 from .errors import YarnmdError, os_error_text
@@ -44,7 +44,7 @@ from .versions import versions
 
 STATE_FILE = "state.json"
 RESULT_FILE = "result.json"
-LOCK_FILE = ".yarnmd.lock"
+LOCK_FILE = RUN_LOCK
 
 
 def is_root() -> bool:
@@ -372,7 +372,9 @@ class Simulation:
             pass
 
     def _result_base(self, state: RunState) -> dict:
-        return {"status": "running", "config": self.config.to_dict(), "versions": versions(),
+        # config_hash: analyze refuses a result whose folder's config.toml was replaced since
+        return {"status": "running", "config": self.config.to_dict(), "config_hash": config_hash(self.config),
+                "versions": versions(),
                 "geometry": self.geometry.summary(), "beads": self.beads.as_dict(),
                 "stages": state.data["stages"], "friction_calibration": state.data.get("calibration")}
 
