@@ -83,7 +83,10 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
     ``directory`` defaults to ``yarn-<config hash>`` in the working directory. An existing,
     non-empty folder is refused unless ``force`` (then it is replaced as a whole).
     """
+    from .sizes import check_fits
+
     directory = Path(directory) if directory is not None else default_build_dir(cfg)
+    check_fits(cfg)  # before anything is allocated or written
     _check_target(directory, force)
     geometry = build_geometry(cfg.yarn, cfg.protocol.twist_turns)
     beads = BeadModel.from_config(cfg)

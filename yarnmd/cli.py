@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -48,6 +49,7 @@ def run_build(args) -> int:
     from .config import load_config
 
     cfg = load_config(args.config, args.overrides)
+    _say_size(cfg)
     b = build(cfg, args.output, template_dir=args.templates, force=args.force)
     g = b.geometry.summary()
     theta = 2 * math.pi * cfg.protocol.twist_turns
@@ -103,12 +105,15 @@ def run_run(args) -> int:
             print(f"yarnmd: run: {str(target)!r} is not a build folder (no {CONFIG_FILE})", file=sys.stderr)
             return 2
         directory = target
+        if "YARNMD_LOCK_HELD" not in os.environ:  # said once by the launching process, not by every MPI rank
+            _say_size(load_config(directory / CONFIG_FILE))
     else:
         cfg = load_config(target, args.overrides)
         existing = _existing_run_folder(cfg, args.output)
         if existing:
             print(f"yarnmd: run: {existing}", file=sys.stderr)
             return 2
+        _say_size(cfg)
         directory = build(cfg, args.output).directory
         print(f"built {directory}/")
     ranks = args.np if args.np is not None else load_config(directory / CONFIG_FILE).numerics.mpi_ranks
@@ -136,6 +141,15 @@ def run_run(args) -> int:
         print("  bead-chain friction: " + ", ".join(
             f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
     return 0
+
+
+def _say_size(cfg) -> None:
+    """Refuse (SizeError) a yarn that cannot fit in memory; print the estimate of a large one up front."""
+    from .sizes import check_fits, up_front
+
+    line = up_front(cfg, check_fits(cfg))
+    if line:
+        print(line, file=sys.stderr, flush=True)
 
 
 def _existing_run_folder(cfg, output) -> str | None:
@@ -251,6 +265,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.traceback:
             raise
         print(f"yarnmd: {args.verb}: {os_error_text(exc)}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        if args.traceback:
+            raise
+        print(f"yarnmd: {args.verb}: out of memory (yarnmd's size estimate was exceeded); choose a smaller yarn",
+              file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("yarnmd: interrupted", file=sys.stderr)
