@@ -434,33 +434,116 @@ def run(directory: str | Path, quiet: bool = False, ranks: int = 1) -> dict:
     directory = Path(directory)
     sim = Simulation(directory, quiet=quiet)
     if os.environ.get(LOCK_HELD) == str(sim.directory):
+        # an MPI rank: the launching yarnmd run holds the folder lock (and so does this rank,
+        # which inherited its descriptor); die with that run
+        _die_with_launcher(os.environ.get(LAUNCHER, ""))
         return sim.run()
-    with FolderLock(sim.directory):
+    with FolderLock(sim.directory) as lock:
         if ranks <= 1:
             return sim.run()
-        return _run_mpi(sim.directory, quiet, ranks)
+        return _run_mpi(sim.directory, quiet, ranks, lock)
 
 
-def _run_mpi(directory: Path, quiet: bool, ranks: int) -> dict:
-    import json
+#: "pid start-time" of the yarnmd run that launched mpiexec, for the ranks to watch.
+LAUNCHER = "YARNMD_LAUNCHER"
+#: How often (s) a rank looks whether its launching yarnmd run still lives.
+WATCH_INTERVAL = 0.5
+
+
+def _process_start(pid: int) -> str | None:
+    """The start time of process ``pid`` (field 22 of /proc/PID/stat), None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _die_with_launcher(launcher: str) -> None:
+    """Kill this process (SIGKILL) as soon as the process ``launcher`` names has ended, also
+    when it was killed with SIGKILL and could not stop its ranks: a daemon thread looks every
+    WATCH_INTERVAL s (LAMMPS calls release the GIL). Does nothing without /proc or a launcher."""
+    import signal
+    import threading
+
+    try:
+        pid, start = launcher.split()
+        pid = int(pid)
+    except ValueError:
+        return
+    if _process_start(pid) != start:
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    def watch():
+        while _process_start(pid) == start:
+            time.sleep(WATCH_INTERVAL)
+        os.kill(os.getpid(), signal.SIGKILL)  # the launcher is gone: so is this rank
+
+    threading.Thread(target=watch, name="yarnmd-launcher-watch", daemon=True).start()
+
+
+def _run_mpi(directory: Path, quiet: bool, ranks: int, lock: FolderLock) -> dict:
+    """Run on ``ranks`` MPI ranks: mpiexec in a session of its own, the folder lock's descriptor
+    handed down to it and the ranks (so the lock is held while any of them lives), the ranks
+    watching this process and dying with it (see _die_with_launcher); SIGTERM and SIGINT here
+    stop them first."""
+    import signal
     import subprocess
 
     from .engine import child_environment, mpiexec_executable
 
     env = child_environment()
     env[LOCK_HELD] = str(directory)
+    env[LAUNCHER] = f"{os.getpid()} {_process_start(os.getpid())}"
     progress = not quiet and sys.stderr.isatty()
     if progress:
         env[PROGRESS] = "1"
     cmd = [mpiexec_executable(), "-np", str(ranks), sys.executable, "-m", "yarnmd.cli", "run", str(directory),
            "--np", "1"] + (["--quiet"] if quiet else [])
     # the ranks' own error lines are folded into one message below
-    proc = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=None if progress else subprocess.PIPE,
-                          text=True)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=None if progress else subprocess.PIPE,
+                            text=True, start_new_session=True, pass_fds=(lock.fh.fileno(),))
+
+    class Stopped(Exception):
+        pass
+
+    def stop(signum, frame):
+        raise Stopped(signal.Signals(signum).name)
+
+    import threading
+
+    main_thread = threading.current_thread() is threading.main_thread()  # signal handlers live there only
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGINT)} if main_thread else {}
+    try:
+        _, stderr = proc.communicate()
+    except Stopped as exc:
+        _stop_group(proc)
+        raise RunFolderError(f"run on {ranks} MPI ranks: stopped by {exc}; its ranks were stopped too; resume it "
+                             f"with yarnmd run {str(directory)!r}") from None
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     result_file = directory / RESULT_FILE
     result = read_json_object(result_file) if result_file.exists() else {}
     if proc.returncode != 0 or result.get("status") != "done":
-        said = [line for line in (proc.stderr or "").splitlines() if line.startswith("yarnmd: ")]
+        said = [line for line in (stderr or "").splitlines() if line.startswith("yarnmd: ")]
         cause = result.get("error") or (said[-1].removeprefix("yarnmd: ") if said else f"exit status {proc.returncode}")
         raise RunFolderError(f"run on {ranks} MPI ranks failed: {cause}")
     return result
+
+
+def _stop_group(proc) -> None:
+    """Stop mpiexec's session: SIGTERM, then SIGKILL after 10 s (the ranks also die with their launcher)."""
+    import signal
+    import subprocess
+
+    for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 10.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue

@@ -1,0 +1,75 @@
+"""MPI ranks die with the yarnmd run that launched them, and hold the folder lock until they
+do: a second run never shares a folder with live ranks (issue 13, item 2)."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from yarnmd.build import build
+from yarnmd.config import load_config
+from yarnmd.errors import YarnmdError
+from yarnmd.simulation import FolderLock
+
+pytestmark = pytest.mark.lammps
+
+TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e-4", "numerics.dump_interval=0",
+        "numerics.calibrate_friction=false"]
+
+
+def processes_on(folder: Path, besides: int) -> list[int]:
+    """Live processes (mpiexec, its proxy, the ranks) whose command line names ``folder``."""
+    found = []
+    for p in Path("/proc").iterdir():
+        if not p.name.isdigit() or int(p.name) == besides:
+            continue
+        try:
+            cmdline = (p / "cmdline").read_bytes().split(b"\0")
+            state = (p / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if str(folder).encode() in cmdline and state != "Z":
+            found.append(int(p.name))
+    return found
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_ranks_die_with_their_run_and_hold_the_lock_until_then(tmp_path, sig):
+    b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "mpi")
+    folder = b.directory.absolute()
+    parent = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(folder), "--np", "2", "--quiet"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    log = folder / "log.lammps"
+    deadline = time.time() + 120
+    while time.time() < deadline and parent.poll() is None:  # until both ranks run LAMMPS
+        if log.exists() and "on 2 procs" in log.read_text(errors="replace"):
+            break
+        time.sleep(0.05)
+    assert parent.poll() is None, "the run ended before it could be killed"
+    ranks = processes_on(folder, besides=parent.pid)
+    assert len(ranks) >= 3  # mpiexec and two ranks, at least
+    parent.send_signal(sig)
+    parent.wait(timeout=60)
+    # while any rank lives, the folder is not free: a second run is refused
+    deadline, free_while_alive = time.time() + 20, []
+    while time.time() < deadline:
+        alive = processes_on(folder, besides=parent.pid)
+        try:
+            with FolderLock(folder):
+                if processes_on(folder, besides=parent.pid):
+                    free_while_alive.append(alive)
+        except YarnmdError:
+            assert alive or processes_on(folder, besides=parent.pid) == [], "locked with no rank alive"
+            time.sleep(0.05)
+            continue
+        if not alive:
+            break
+    assert not free_while_alive, "the lock was free while ranks were running"
+    assert processes_on(folder, besides=parent.pid) == [], "ranks outlived their run"
+    if sig == signal.SIGTERM:
+        err = parent.stderr.read()
+        assert err.count("\n") == 1 and "stopped by SIGTERM; its ranks were stopped too; resume it" in err, err
