@@ -471,6 +471,8 @@ def _die_with_launcher(launcher: str) -> None:
         pid = int(pid)
     except ValueError:
         return
+    if start == "None":  # the launcher found no /proc: nothing to watch with
+        return
     if _process_start(pid) != start:
         os.kill(os.getpid(), signal.SIGKILL)
 
