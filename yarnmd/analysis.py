@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from . import model
+from .build import config_hash
 from .config import Config, read_toml
 from .files import read_text, run_file
 from .measure import measure_twist, peak_tension
@@ -124,6 +125,20 @@ def read_positions(dump: Path):
     return positions, fibre, brush
 
 
+def _json_object(path: Path) -> dict:
+    """The JSON object in ``path``; SkipRun naming the file and what is wrong otherwise."""
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SkipRun(f"{path.name} is not valid JSON ({exc})") from None
+    except UnicodeDecodeError:
+        raise SkipRun(f"{path.name} is not text (not UTF-8)") from None
+    if not isinstance(data, dict):
+        kind = {list: "an array", str: "a string", bool: "a boolean", type(None): "null"}.get(type(data), "a number")
+        raise SkipRun(f"{path.name} is JSON but {kind}, not the object yarnmd writes")
+    return data
+
+
 def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     """One row of the results table for the run in ``folder``; raises SkipRun if it cannot."""
     folder = Path(folder)
@@ -134,12 +149,9 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     result_file = folder / "result.json"
     if not result_file.exists():
         state = folder / "state.json"
-        done = list(json.loads(state.read_text())["stages"]) if state.exists() else []
+        done = list(_json_object(state).get("stages") or []) if state.exists() else []
         raise SkipRun(f"not finished (stages done: {', '.join(done) or 'none'})")
-    try:
-        result = json.loads(result_file.read_text())
-    except json.JSONDecodeError as exc:
-        raise SkipRun(f"result.json is not valid JSON ({exc})") from None
+    result = _json_object(result_file)
     if result.get("status") != "done":
         raise SkipRun(f"{result.get('status', 'unknown status')}: {result.get('error', 'no reason recorded')}")
     # the files as a run wrote them, or their gzipped copies (as validation/ commits them)
@@ -150,6 +162,10 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
             raise SkipRun(f"{name} is missing")
     raw_config = read_toml(folder / "config.toml")
     cfg = Config.from_dict(raw_config)
+    ran = result.get("config_hash")  # results written before result.json had the key are taken as they are
+    if ran is not None and ran != config_hash(cfg):
+        raise SkipRun(f"result.json is of another config (hash {ran}) than config.toml (hash {config_hash(cfg)}): "
+                      "the folder was rebuilt after its run; run it again")
     d = cfg.yarn.fibre_diameter
     staple = cfg.yarn.staple
     positions, fibre, brush = read_positions(files["twist_end.lammpstrj"])

@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
 from . import __version__, model
-from .errors import YarnmdError
+from .errors import UsageError, YarnmdError, os_error_text
 
 
 def _add_config_args(p: argparse.ArgumentParser) -> None:
@@ -48,6 +49,7 @@ def run_build(args) -> int:
     from .config import load_config
 
     cfg = load_config(args.config, args.overrides)
+    _say_size(cfg)
     b = build(cfg, args.output, template_dir=args.templates, force=args.force)
     g = b.geometry.summary()
     theta = 2 * math.pi * cfg.protocol.twist_turns
@@ -103,12 +105,15 @@ def run_run(args) -> int:
             print(f"yarnmd: run: {str(target)!r} is not a build folder (no {CONFIG_FILE})", file=sys.stderr)
             return 2
         directory = target
+        if "YARNMD_LOCK_HELD" not in os.environ:  # said once by the launching process, not by every MPI rank
+            _say_size(load_config(directory / CONFIG_FILE))
     else:
         cfg = load_config(target, args.overrides)
         existing = _existing_run_folder(cfg, args.output)
         if existing:
             print(f"yarnmd: run: {existing}", file=sys.stderr)
             return 2
+        _say_size(cfg)
         directory = build(cfg, args.output).directory
         print(f"built {directory}/")
     ranks = args.np if args.np is not None else load_config(directory / CONFIG_FILE).numerics.mpi_ranks
@@ -136,6 +141,15 @@ def run_run(args) -> int:
         print("  bead-chain friction: " + ", ".join(
             f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
     return 0
+
+
+def _say_size(cfg) -> None:
+    """Refuse (SizeError) a yarn that cannot fit in memory; print the estimate of a large one up front."""
+    from .sizes import check_fits, up_front
+
+    line = up_front(cfg, check_fits(cfg))
+    if line:
+        print(line, file=sys.stderr, flush=True)
 
 
 def _existing_run_folder(cfg, output) -> str | None:
@@ -205,6 +219,10 @@ def run_analyze(args) -> int:
     from .files import json_line
     from .report import summary_lines
 
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():  # before the runs are read, not after
+        raise UsageError(f"analyze: -o {str(out)!r} is a file; -o names a folder for results.csv, fit.json, "
+                         "figures and report.md")
     a = Analysis(args.runs).compute()
     report = a.write(args.output, figures=not args.no_figures)
     if args.json:
@@ -243,6 +261,17 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"yarnmd: {exc}", file=sys.stderr)
         return exc.exit_status
+    except OSError as exc:  # a folder that cannot be written, a disk that is full: one line, not a trace
+        if args.traceback:
+            raise
+        print(f"yarnmd: {args.verb}: {os_error_text(exc)}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        if args.traceback:
+            raise
+        print(f"yarnmd: {args.verb}: out of memory (yarnmd's size estimate was exceeded); choose a smaller yarn",
+              file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("yarnmd: interrupted", file=sys.stderr)
         return 130

@@ -32,10 +32,10 @@ import numpy as np
 
 from . import model
 from .beads import BeadModel
-from .build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE
+from .build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, RUN_LOCK, SETTINGS_FILE, config_hash
 from .config import Config, load_config
 from .engine import Engine, EngineError
-from .errors import YarnmdError
+from .errors import YarnmdError, os_error_text
 from .files import atomic_write_json, atomic_write_text
 from .geometry import build_geometry
 from .lammps_input import INTEGRATORS
@@ -44,7 +44,7 @@ from .versions import versions
 
 STATE_FILE = "state.json"
 RESULT_FILE = "result.json"
-LOCK_FILE = ".yarnmd.lock"
+LOCK_FILE = RUN_LOCK
 
 
 def is_root() -> bool:
@@ -67,7 +67,11 @@ class FolderLock:
         self.fh = None
 
     def __enter__(self):
-        self.fh = open(self.path, "a+")
+        try:
+            self.fh = open(self.path, "a+")
+        except OSError as exc:
+            raise RunFolderError(f"run: cannot lock the run folder: {os_error_text(exc)} (a run writes into its "
+                                 "folder: it must be writable)") from None
         try:
             fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -86,6 +90,19 @@ class FolderLock:
         self.fh.close()
 
 
+def read_json_object(path: Path) -> dict:
+    """The JSON object in ``path`` (state.json, result.json); RunFolderError naming it otherwise."""
+    import json
+
+    try:
+        data = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise RunFolderError(f"run: {str(path)!r} is not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise RunFolderError(f"run: {str(path)!r} is JSON but not an object ({type(data).__name__})")
+    return data
+
+
 class RunState:
     """Which stages are done and what they measured; kept in state.json."""
 
@@ -93,9 +110,10 @@ class RunState:
         self.path = directory / STATE_FILE
         self.write = write
         if self.path.exists():
-            import json
-
-            self.data = json.loads(self.path.read_text())
+            self.data = read_json_object(self.path)
+            if not isinstance(self.data.get("stages"), dict) or not isinstance(self.data.get("order"), list):
+                raise RunFolderError(f"run: {str(self.path)!r} has no stages and order as yarnmd writes them; "
+                                     "remove it to run every stage again")
         else:
             self.data = {"stages": {}, "order": []}
 
@@ -239,34 +257,43 @@ class Simulation:
 
     def _run_stage(self, stage: Stage, state: RunState) -> None:
         progress = Progress(enabled=self._show_progress())
-        wall = time.perf_counter()
         self.engine = None
         try:
-            self._start(state.last_done(), stage.name)
-            self._dump(stage)
-            stage.setup(self)
-            progress.start(stage.name, self._expected_transits(stage))
-            last_wall, last_step = time.perf_counter(), self.engine.step
-            while True:
-                finished = stage.advance(self)
-                self._check_sane(stage)
-                now = time.perf_counter()
-                rate = abs(self.engine.step - last_step) / max(now - last_wall, 1e-9)
-                last_wall, last_step = now, self.engine.step
-                if self.engine.is_root:
-                    self._write_history(stage)
-                progress.update(stage.transits(self), rate, stage.progress(self))
-                if finished:
-                    break
-            results = stage.teardown(self)
-        except (EngineError, StageError) as exc:
+            self._run_stage_body(stage, state, progress)
+        except (EngineError, StageError, OSError) as exc:
             progress.close()
+            message = str(exc) if isinstance(exc, YarnmdError) else f"stage {stage.name}: {os_error_text(exc)}"
             if is_root():
-                self._write_history(stage)
-                self._record_failure(stage.name, str(exc))
+                try:
+                    self._write_history(stage)
+                except OSError:
+                    pass
+                self._record_failure(stage.name, message)
             if self.engine is not None:
                 self.engine.close()
-            raise
+            if isinstance(exc, YarnmdError):
+                raise
+            raise RunFolderError(message) from exc
+
+    def _run_stage_body(self, stage: Stage, state: RunState, progress: Progress) -> None:
+        wall = time.perf_counter()
+        self._start(state.last_done(), stage.name)
+        self._dump(stage)
+        stage.setup(self)
+        progress.start(stage.name, self._expected_transits(stage))
+        last_wall, last_step = time.perf_counter(), self.engine.step
+        while True:
+            finished = stage.advance(self)
+            self._check_sane(stage)
+            now = time.perf_counter()
+            rate = abs(self.engine.step - last_step) / max(now - last_wall, 1e-9)
+            last_wall, last_step = now, self.engine.step
+            if self.engine.is_root:
+                self._write_history(stage)
+            progress.update(stage.transits(self), rate, stage.progress(self))
+            if finished:
+                break
+        results = stage.teardown(self)
         progress.close()
         results["wall_time_s"] = time.perf_counter() - wall
         engine = self.engine
@@ -339,10 +366,15 @@ class Simulation:
     def _record_failure(self, stage: str, message: str) -> None:
         result = self._result_base(self.state)
         result.update({"status": "failed", "failed_stage": stage, "error": message})
-        atomic_write_json(self.directory / RESULT_FILE, result)
+        try:
+            atomic_write_json(self.directory / RESULT_FILE, result)
+        except OSError:  # a folder made read-only, a full disk: the error still reaches the user
+            pass
 
     def _result_base(self, state: RunState) -> dict:
-        return {"status": "running", "config": self.config.to_dict(), "versions": versions(),
+        # config_hash: analyze refuses a result whose folder's config.toml was replaced since
+        return {"status": "running", "config": self.config.to_dict(), "config_hash": config_hash(self.config),
+                "versions": versions(),
                 "geometry": self.geometry.summary(), "beads": self.beads.as_dict(),
                 "stages": state.data["stages"], "friction_calibration": state.data.get("calibration")}
 
@@ -402,33 +434,118 @@ def run(directory: str | Path, quiet: bool = False, ranks: int = 1) -> dict:
     directory = Path(directory)
     sim = Simulation(directory, quiet=quiet)
     if os.environ.get(LOCK_HELD) == str(sim.directory):
+        # an MPI rank: the launching yarnmd run holds the folder lock (and so does this rank,
+        # which inherited its descriptor); die with that run
+        _die_with_launcher(os.environ.get(LAUNCHER, ""))
         return sim.run()
-    with FolderLock(sim.directory):
+    with FolderLock(sim.directory) as lock:
         if ranks <= 1:
             return sim.run()
-        return _run_mpi(sim.directory, quiet, ranks)
+        return _run_mpi(sim.directory, quiet, ranks, lock)
 
 
-def _run_mpi(directory: Path, quiet: bool, ranks: int) -> dict:
-    import json
+#: "pid start-time" of the yarnmd run that launched mpiexec, for the ranks to watch.
+LAUNCHER = "YARNMD_LAUNCHER"
+#: How often (s) a rank looks whether its launching yarnmd run still lives.
+WATCH_INTERVAL = 0.5
+
+
+def _process_start(pid: int) -> str | None:
+    """The start time of process ``pid`` (field 22 of /proc/PID/stat), None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _die_with_launcher(launcher: str) -> None:
+    """Kill this process (SIGKILL) as soon as the process ``launcher`` names has ended, also
+    when it was killed with SIGKILL and could not stop its ranks: a daemon thread looks every
+    WATCH_INTERVAL s (LAMMPS calls release the GIL). Does nothing without /proc or a launcher."""
+    import signal
+    import threading
+
+    try:
+        pid, start = launcher.split()
+        pid = int(pid)
+    except ValueError:
+        return
+    if start == "None":  # the launcher found no /proc: nothing to watch with
+        return
+    if _process_start(pid) != start:
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    def watch():
+        while _process_start(pid) == start:
+            time.sleep(WATCH_INTERVAL)
+        os.kill(os.getpid(), signal.SIGKILL)  # the launcher is gone: so is this rank
+
+    threading.Thread(target=watch, name="yarnmd-launcher-watch", daemon=True).start()
+
+
+def _run_mpi(directory: Path, quiet: bool, ranks: int, lock: FolderLock) -> dict:
+    """Run on ``ranks`` MPI ranks: mpiexec in a session of its own, the folder lock's descriptor
+    handed down to it and the ranks (so the lock is held while any of them lives), the ranks
+    watching this process and dying with it (see _die_with_launcher); SIGTERM and SIGINT here
+    stop them first."""
+    import signal
     import subprocess
 
     from .engine import child_environment, mpiexec_executable
 
     env = child_environment()
     env[LOCK_HELD] = str(directory)
+    env[LAUNCHER] = f"{os.getpid()} {_process_start(os.getpid())}"
     progress = not quiet and sys.stderr.isatty()
     if progress:
         env[PROGRESS] = "1"
     cmd = [mpiexec_executable(), "-np", str(ranks), sys.executable, "-m", "yarnmd.cli", "run", str(directory),
            "--np", "1"] + (["--quiet"] if quiet else [])
     # the ranks' own error lines are folded into one message below
-    proc = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=None if progress else subprocess.PIPE,
-                          text=True)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=None if progress else subprocess.PIPE,
+                            text=True, start_new_session=True, pass_fds=(lock.fh.fileno(),))
+
+    class Stopped(Exception):
+        pass
+
+    def stop(signum, frame):
+        raise Stopped(signal.Signals(signum).name)
+
+    import threading
+
+    main_thread = threading.current_thread() is threading.main_thread()  # signal handlers live there only
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGINT)} if main_thread else {}
+    try:
+        _, stderr = proc.communicate()
+    except Stopped as exc:
+        _stop_group(proc)
+        raise RunFolderError(f"run on {ranks} MPI ranks: stopped by {exc}; its ranks were stopped too; resume it "
+                             f"with yarnmd run {str(directory)!r}") from None
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     result_file = directory / RESULT_FILE
-    result = json.loads(result_file.read_text()) if result_file.exists() else {}
+    result = read_json_object(result_file) if result_file.exists() else {}
     if proc.returncode != 0 or result.get("status") != "done":
-        said = [line for line in (proc.stderr or "").splitlines() if line.startswith("yarnmd: ")]
+        said = [line for line in (stderr or "").splitlines() if line.startswith("yarnmd: ")]
         cause = result.get("error") or (said[-1].removeprefix("yarnmd: ") if said else f"exit status {proc.returncode}")
         raise RunFolderError(f"run on {ranks} MPI ranks failed: {cause}")
     return result
+
+
+def _stop_group(proc) -> None:
+    """Stop mpiexec's session: SIGTERM, then SIGKILL after 10 s (the ranks also die with their launcher)."""
+    import signal
+    import subprocess
+
+    for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 10.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
