@@ -210,6 +210,12 @@ class Protocol(_Section):
     separation: str = _param("force", "'force': raise the tension on brush ends until they separate (the paper's "
                              "simulations); 'displacement': move the grips apart (its experiments)", "",
                              _one_of("force", "displacement"))
+    twist_hold: str = _param("grips", "force mode: how the pulled ends hold the twist while their tension t rises "
+                             "(yarnmd.twist_hold): 'grips': held in x, y and free along z, as in the experiments' "
+                             "jaws; 'tension': an orthoradial force growing with t, so each end force keeps its "
+                             "direction along the helix (the ends spread once fibres slide); 'shear': s stays "
+                             "t_0 r theta / L (yarnmd < 0.4: the yarn untwists under load)", "",
+                             _one_of("shear", "tension", "grips"))
     loading_rate: float = _param(0.02, "force mode: growth rate of ln(t / t_0) per transit time L / c, "
                                  "c = sqrt(E / rho)", "1 / (L/c)", _positive)
     sliding_factor: float = _param(10.0, "force mode: a fibre slides when its slip speed exceeds this many times "
@@ -238,11 +244,6 @@ class Protocol(_Section):
                                    "there", "", _one_of("constant", "probe"))
     probe_loading_rate: float = _param(0.2, "force mode, 'probe' schedule: loading rate of the probe",
                                        "1 / (L/c)", _positive)
-    twist_hold: str = _param("grips", "force mode: how the twist is held while the tension t rises on the pulled ends "
-                             "(yarnmd.twist_hold): 'shear': s = t_0 r theta / L on every end (the paper's words); "
-                             "'tension': the pulled ends' s grows as t r theta / L, so their force keeps its "
-                             "direction along the helix; 'grips': the pulled ends are held in x, y and free "
-                             "along z, as in the experiments' jaws", "", _one_of("shear", "tension", "grips"))
     probe_margin: float = _param(0.6, "force mode, 'probe' schedule: how far below the probe's separation (in "
                                  "ln t) the quasi-static loading starts", "", _positive)
 
