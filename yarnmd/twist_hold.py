@@ -10,8 +10,8 @@ of the pulled ends' force decides whether the yarn keeps its twist:
 - ``"shear"``: s stays at t_0 r theta / L on every end (the paper's words, "keeping forces
   t_0 and s applied", read literally). The pulled end's force tilts towards the axis,
   tan(alpha) = s / t, and the torque on the yarn no longer grows with its tension:
-  the yarn untwists under load (at N = 20, mu_m = 1, 3 turns, theta fell from 18.8 to 14.0
-  rad by t_M) and the amplification levels off.
+  the yarn untwists under load (at N = 20, mu_m = 1, 3.02 turns, theta fell from 18.8 to
+  13.5 rad by t_M) and the amplification levels off (validation/twist_hold).
 - ``"tension"``: the pulled ends' s grows with their tension, s = (t / t_0) t_0 r_0 theta / L,
   so their end force keeps the direction it had after the twist (tan(alpha) = s / t
   unchanged); the free ends keep t_0 and s. The torque grows with the load as a static
@@ -20,9 +20,9 @@ of the pulled ends' force decides whether the yarn keeps its twist:
   tension t pulls them, as the jaws of the paper's experiments hold the fibres; the free
   ends keep t_0 and s. The grips give whatever orthoradial (and radial) force holds them.
 
-Each hold is one small object handed to :class:`yarnmd.stages.ForceSeparation`; it issues
-its fixes after the tension fixes (``apply``) and names what it issued (``fixes``), so a
-rollback can issue them again on a restarted engine.
+Each hold is one small object handed to :class:`yarnmd.stages.ForceSeparation`; its
+``apply`` issues its fixes after the tension fixes and returns their IDs, and the probe
+schedule calls it again on the engine it restarts from a snapshot.
 """
 
 from __future__ import annotations
