@@ -193,6 +193,8 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         "fibres": "staple" if staple else "continuous", **_numerics_used(raw_config),
         "separation": cfg.protocol.separation, "loading_rate": cfg.protocol.loading_rate, "N": n, "L": L, "R": R, "L_over_R": L / R,
         "L_over_R_nominal": cfg.yarn.yarn_length / cfg.yarn.radius,
+        "packing_fraction_nominal": cfg.yarn.packing_fraction,
+        "packing_fraction": n * (d / 2) ** 2 / R ** 2,  # N a^2 / R^2 with the measured R
         "mu_m": mu_m, "mu_eff_chain": cal.get("effective", float("nan")),
         "theta": theta, "theta_spread": twist.twist_spread, "theta_turns": theta / (2 * math.pi),
         "theta_nominal": 2 * math.pi * cfg.protocol.twist_turns, "theta_at_t_M": at_peak.twist_angle,

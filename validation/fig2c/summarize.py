@@ -30,7 +30,7 @@ def main():
     a.write(HERE / "analysis")
     table = a.table
     base = table[np.isclose(table["loading_rate"], BASE_RATE) & np.isclose(table["L_over_R_nominal"], 60)
-                 & (table["mu_m"] > 0)]
+                 & (table["mu_m"] > 0) & np.isclose(table["packing_fraction_nominal"], 0.8)]
     series = {}
     for (hold, n, mu), rows in base.groupby(["twist_hold", "N", "mu_m"]):
         if hold != "grips":  # the untwisted runs of each friction belong to every hold
@@ -66,10 +66,20 @@ def main():
             lengths.append({"twist_hold": hold, "N": int(n), "mu_m": float(mu), "L_over_R": float(r["L_over_R"]),
                             "theta": float(r["theta"]), "H": float(r["H"]), "ln": float(r["ln_T_M_over_T0"]),
                             "eq2_ln": float(r["eq2_ln"]), "ln_over_H": float(r["ln_T_M_over_T0"] / r["H"])})
+    # one change: the packing fraction, against the same point at the default 0.8
+    packings = []
+    for _, r in table[~np.isclose(table["packing_fraction_nominal"], 0.8)].iterrows():
+        same = base[(base["twist_hold"] == r["twist_hold"]) & (base["N"] == r["N"]) & np.isclose(base["mu_m"], r["mu_m"])
+                    & np.isclose(base["theta_nominal"], r["theta_nominal"])]
+        for _, ref in same.iterrows():
+            packings.append({"N": int(r["N"]), "mu_m": float(r["mu_m"]), "turns_nominal": float(r["theta_nominal"] / (2 * math.pi)),
+                             "phi": [float(ref["packing_fraction"]), float(r["packing_fraction"])],
+                             "H": [float(ref["H"]), float(r["H"])], "ln": [float(ref["ln_T_M_over_T0"]), float(r["ln_T_M_over_T0"])],
+                             "eq2_ln": [float(ref["eq2_ln"]), float(r["eq2_ln"])]})
     untwisted = table[table["theta_nominal"] == 0][["N", "mu_m", "T_M_over_T0"]].to_dict("records")
     frictionless = table[table["mu_m"] == 0][["N", "theta_turns", "T_M_over_T0"]].to_dict("records")
     summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "rate_checks": rate_checks,
-               "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths,
+               "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
                "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | rms vs eq. 6b |",
@@ -87,6 +97,11 @@ def main():
               "|---|---|---|---|---|---|---|"]
     lines += [f"| {c['L_over_R']:.1f} | {c['twist_hold']}, {c['N']}, {c['mu_m']:g} | {c['theta']:.2f} | {c['H']:.2f} | "
               f"{c['ln']:.2f} | {c['eq2_ln']:.2f} | {c['ln_over_H']:.2f} |" for c in lengths]
+    lines += ["", "| packing | phi realised | H | ln(T_M/T_0) | eq. 2 | ln / eq. 2 |", "|---|---|---|---|---|---|"]
+    for c in packings:
+        for i in (0, 1):
+            lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['phi'][i]:.3f} | "
+                         f"{c['H'][i]:.2f} | {c['ln'][i]:.2f} | {c['eq2_ln'][i]:.2f} | {c['ln'][i] / c['eq2_ln'][i]:.2f} |")
     lines += ["", "| no amplification expected | T_M/T_0 |", "|---|---|"]
     lines += [f"| untwisted, N={u['N']}, mu_m={u['mu_m']:g} | {u['T_M_over_T0']:.3f} |" for u in untwisted]
     lines += [f"| no friction, N={u['N']}, {u['theta_turns']:.2f} turns | {u['T_M_over_T0']:.3f} |" for u in frictionless]
