@@ -63,3 +63,12 @@ def test_the_probe_schedule_gives_the_same_amplification_from_a_yarn_at_rest(pai
 def test_the_probe_schedule_invents_no_amplification_without_twist(tmp_path):
     r, _ = _run(tmp_path, "untwisted", "protocol.twist_turns=0")
     assert r["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
+
+
+def test_a_probe_that_reaches_max_tension_ratio_goes_back_and_the_slow_loading_decides(pairs, tmp_path):
+    # the fast probe detects the separation late (here at ln t = 1.70, where the slow loading
+    # gives 0.72): capped at t / t_0 = 3.3 (ln 1.2) it goes back instead of giving up
+    ref = pairs["probe"]
+    capped, _ = _run(tmp_path, "capped", "numerics.contact_model=granular", "protocol.max_tension_ratio=3.3")
+    assert ref["stages"]["separate"]["probes"][0]["ln_t_separated"] > 1.2  # the cap is reached
+    assert capped["ln_T_M_over_T0"] == pytest.approx(ref["ln_T_M_over_T0"], rel=0.05)

@@ -472,6 +472,12 @@ class ForceSeparation(Stage):
             return True
         if self.phase == "probe" and ln_t - self.snapshots[-1]["ln_t"] >= PROBE_SNAPSHOT_SPACING:
             self._snapshot(sim, ln_t)
+        if t / t0 > p.max_tension_ratio and self.phase == "probe":
+            # The fast probe detects a separation late (at N = 20 it separated at ln t = 7.0
+            # where the slow loading gave 4.95): reaching the cap, it goes back as if the
+            # brushes had separated there, and the slow loading decides.
+            self._rollback(sim, ln_t)
+            return False
         if t / t0 > p.max_tension_ratio:
             raise StageError(f"stage separate: no separation up to t/t0 = {t / t0:.4g} "
                              f"(protocol.max_tension_ratio = {p.max_tension_ratio:g}); "
