@@ -25,7 +25,7 @@ def _run(tmp, name, *overrides):
 def holds(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("holds")
     return {h: _run(tmp, h, "protocol.twist_turns=1", f"protocol.twist_hold={h}")
-            for h in ("shear", "tension", "grips")}
+            for h in ("shear", "tension", "grips", "azimuth")}
 
 
 def _kept(r):
@@ -45,7 +45,12 @@ def test_grips_and_a_shear_growing_with_tension_keep_the_twist(holds, hold):
     assert holds[hold]["ln_T_M_over_T0"] > 1.2 * holds["shear"]["ln_T_M_over_T0"]
 
 
-def test_the_three_holds_start_from_the_same_twisted_yarn(holds):
+def test_holding_the_pulled_ends_azimuth_alone_keeps_the_twist(holds):
+    # measured: 0.993 (ln 0.86); the ends stay free to move in and out
+    assert _kept(holds["azimuth"]) > 0.98
+
+
+def test_the_holds_start_from_the_same_twisted_yarn(holds):
     thetas = {h: r["theta"] for h, r in holds.items()}
     assert len(set(thetas.values())) == 1, thetas
 

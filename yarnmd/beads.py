@@ -22,7 +22,8 @@ spacing l joined by axial springs. Everything here is SI and free of LAMMPS:
   of a fibre under t_0, a string with wave speed c_t = sqrt(prestrain) c, angular
   frequency pi c_t / L, so b = 2 zeta m pi c_t / L. A larger twist drag overdamps the
   twist, which then creeps for hundreds of L/c; a smaller stretch drag leaves the axial
-  ringing for as long.
+  ringing for as long. protocol.separation_damping (0: none) gives the separation drag
+  the same way as the twist drag.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ class BeadModel:
     neighbor_skin: float      # m
     stretch_drag: float       # kg/s, fix viscous coefficient during the stretch
     twist_drag: float         # kg/s, fix viscous coefficient during the twist
+    separation_drag: float    # kg/s, fix viscous coefficient during a force separation (0: none)
     contact_damping: float    # 1/(m s), gamma_n = gamma_t of gran/hertz/history
     angle_stiffness: float = 0.0  # J, K of angle_style cosine, B / l; 0: no bending stiffness
 
@@ -72,6 +74,8 @@ class BeadModel:
                    neighbor_skin=0.1 * y.fibre_diameter,
                    stretch_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi * c / y.yarn_length,
                    twist_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi
+                   * math.sqrt(cfg.protocol.prestrain) * c / y.yarn_length,
+                   separation_drag=2.0 * cfg.protocol.separation_damping * mass * math.pi
                    * math.sqrt(cfg.protocol.prestrain) * c / y.yarn_length,
                    contact_damping=_contact_damping(m.contact_modulus, m.poisson_ratio, m.contact_restitution,
                                                     mass, y.fibre_diameter),

@@ -50,7 +50,7 @@ STALE_AGE = {"unlocked": 10.0, "no lock file": 3600.0}
 
 def config_hash(cfg: Config) -> str:
     """A short hash of the validated, normalised config: the same yarn gives the same name."""
-    text = json.dumps(cfg.to_dict(), sort_keys=True)
+    text = json.dumps(cfg.identity(), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:10]
 
 

@@ -214,8 +214,9 @@ class Protocol(_Section):
                              "(yarnmd.twist_hold): 'grips': held in x, y and free along z, as in the experiments' "
                              "jaws; 'tension': an orthoradial force growing with t, so each end force keeps its "
                              "direction along the helix (the ends spread once fibres slide); 'shear': s stays "
-                             "t_0 r theta / L (yarnmd < 0.4: the yarn untwists under load)", "",
-                             _one_of("shear", "tension", "grips"))
+                             "t_0 r theta / L (yarnmd < 0.4: the yarn untwists under load); 'azimuth': held "
+                             "on their half-plane through the axis, free radially and along z", "",
+                             _one_of("shear", "tension", "grips", "azimuth"))
     loading_rate: float = _param(0.02, "force mode: growth rate of ln(t / t_0) per transit time L / c, "
                                  "c = sqrt(E / rho)", "1 / (L/c)", _positive)
     sliding_factor: float = _param(10.0, "force mode: a fibre slides when its slip speed exceeds this many times "
@@ -241,7 +242,16 @@ class Protocol(_Section):
     loading_schedule: str = _param("probe", "force mode: 'constant': ln t grows at loading_rate from the start; "
                                    "'probe': a fast probe at probe_loading_rate finds where the brushes separate, "
                                    "then the run goes back probe_margin in ln t and loads at loading_rate from "
-                                   "there", "", _one_of("constant", "probe"))
+                                   "there; 'linear': t grows linearly, by loading_rate t_0 per L/c (a ramp of the "
+                                   "paper's code)", "", _one_of("constant", "probe", "linear"))
+    separation_criterion: str = _param("sliding", "force mode: 'sliding': the brushes separate when half the fibres "
+                                       "slide, and t_M is t then; 'pull_out': the loading goes on until the median "
+                                       "fibre has slipped separation_slip L, and t_M is t then (the largest t the "
+                                       "brushes sustain)", "", _one_of("sliding", "pull_out"))
+    separation_damping: float = _param(0.0, "force mode: viscous drag on every bead's absolute velocity during the "
+                                       "separation (the paper's code keeps a weak one on), as a damping ratio of "
+                                       "the slowest transverse mode like preparation_damping; 0: none", "",
+                                       _non_negative)
     probe_loading_rate: float = _param(0.2, "force mode, 'probe' schedule: loading rate of the probe",
                                        "1 / (L/c)", _positive)
     probe_margin: float = _param(0.6, "force mode, 'probe' schedule: how far below the probe's separation (in "
@@ -270,6 +280,10 @@ class Numerics(_Section):
     bead_rotation: str = _param("frozen", "'frozen': beads do not rotate (fix nve), so they cannot roll past "
                                 "friction; 'free': beads rotate (fix nve/sphere)", "", _one_of("frozen", "free"))
 
+
+#: Fields added after campaigns were run, with their defaults: at the default they are left
+#: out of a config's identity (its hash), so the folders of those campaigns keep their names.
+LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0}
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}
@@ -369,6 +383,16 @@ class Config:
             section = getattr(self, name)
             out[name] = {f.name: getattr(section, f.name) for f in fields(section)
                          if getattr(section, f.name) is not None}
+        return out
+
+    def identity(self) -> dict:
+        """:meth:`to_dict` without the fields of LATER_FIELDS that are at their default: what
+        names a run (its hash), so that adding a field renames no folder run before it."""
+        out = self.to_dict()
+        for key, default in LATER_FIELDS.items():
+            section, name = key.split(".")
+            if out[section].get(name) == default:
+                del out[section][name]
         return out
 
     def replace(self, **changes: dict) -> "Config":

@@ -324,11 +324,17 @@ class ForceSeparation(Stage):
     alone moves a fibre's centre); the brushes separate when half the fibres slide, and
     t_M is the tension then. For an unconfined brush the detection lags by about
     sqrt(sliding_factor) transit times, an overshoot of ln t of sqrt(sliding_factor) * rate:
-    halving the loading rate halves it (the quasi-static check).
+    halving the loading rate halves it (the quasi-static check). With
+    ``protocol.separation_criterion = "pull_out"`` the loading goes on past that, until
+    the median fibre has slipped ``separation_slip`` L; result.json then also gives the
+    t at which half the fibres first slid. ``protocol.separation_damping`` adds a drag on
+    the absolute bead velocities (the paper's code has one; none by default).
 
     **Loading schedules** (``protocol.loading_schedule``):
 
     - ``constant``: the rate is ``loading_rate`` from t_0 to t_M;
+    - ``linear``: t = t_0 (1 + loading_rate time / (L/c)), a ramp linear in time, as in
+      the paper's code; its creep speed is (c / 2) prestrain loading_rate;
     - ``probe`` (default): a probe loads at ``probe_loading_rate`` (10x faster) and
       writes a restart snapshot every 0.1 in ln t. When the probe's brushes separate, at
       ln t_probe, the run goes back to the last snapshot at or below
@@ -368,6 +374,7 @@ class ForceSeparation(Stage):
         self.probe_results: list[dict] = []
         self.settles: list[dict] = []  # each hold after going back: ln t, how long, at rest or not
         self.fresh = True  # the next run chunk needs LAMMPS's setup
+        self.t_half_sliding = None  # t when half the fibres first slid in the quasi-static loading
         self.hold = twist_hold(p.twist_hold)
         self._fixes(sim)
         if self.phase == "probe":
@@ -384,12 +391,17 @@ class ForceSeparation(Stage):
         """)
         _set_axis(sim)
         self.hold.apply(sim)
+        if sim.config.protocol.separation_damping > 0:
+            sim.engine.command(f"fix separation_drag all viscous {sim.beads.separation_drag:.10g}")
 
     def _ramp(self, sim):
         """(Re)define t - t_0 on the pulled ends: ln t = ramp_ln + rate (time - ramp_time),
         held at ramp_ln while the yarn settles."""
         t0 = sim.beads.stretching_tension
         rate = 0.0 if self.phase == "settle" else self.rate / sim.beads.transit_time  # d ln t / dt, 1/s
+        if sim.config.protocol.loading_schedule == "linear":  # then rate is d(t / t_0) / dt
+            sim.engine.command(f"variable extra_tension equal {t0:.10g}*{rate:.10g}*(time-{self.ramp_time:.17g})")
+            return
         sim.engine.command(f"variable extra_tension equal "
                            f"{t0:.10g}*(exp({self.ramp_ln:.17g}+{rate:.10g}*(time-{self.ramp_time:.17g}))-1)")
 
@@ -418,6 +430,7 @@ class ForceSeparation(Stage):
         self.ramp_time, self.ramp_ln = snap["time"], snap["ln_t"]
         self.last_slips, self.last_time = snap["last_slips"].copy(), snap["last_time"]
         self.restart_snapshot = snap
+        self.t_half_sliding = None
         for later in [s for s in self.snapshots if s["ln_t"] > snap["ln_t"]]:
             if sim.engine.is_root:
                 later["path"].unlink(missing_ok=True)
@@ -449,7 +462,9 @@ class ForceSeparation(Stage):
         self.last_slips, self.last_time = slips, now
         t0 = sim.beads.stretching_tension
         t = self.tension(sim)
-        creep = 0.5 * sim.beads.sound_speed * p.prestrain * self.rate * t / t0
+        # the elastic creep speed (c / 2) prestrain d(t / t_0) / d(time / (L/c))
+        creep = 0.5 * sim.beads.sound_speed * p.prestrain * self.rate * (1.0 if p.loading_schedule == "linear"
+                                                                          else t / t0)
         row = {"step": sim.engine.step, "time": now, "phase": self.phase, "t": t, "t_over_t0": t / t0,
                "median_slip": float(np.median(slips)), "max_slip": float(slips.max()),
                "median_slip_speed": float(np.median(speed)), "creep_speed": creep,
@@ -459,7 +474,13 @@ class ForceSeparation(Stage):
         ln_t = math.log(t / t0)
         if self.phase == "settle":
             return self._settle(sim, speed, creep, row)
-        if row["sliding_fraction"] >= 0.5:
+        if row["sliding_fraction"] >= 0.5 and self.t_half_sliding is None and self.phase == "quasi-static":
+            self.t_half_sliding = t
+        if p.separation_criterion == "pull_out":
+            separated = row["median_slip"] >= p.separation_slip * sim.geometry.length
+        else:
+            separated = row["sliding_fraction"] >= 0.5
+        if separated:
             if self.phase == "probe":
                 self._rollback(sim, ln_t)
                 return False
@@ -508,7 +529,10 @@ class ForceSeparation(Stage):
         return {"t0": t0, "t_M": self.t_M, "t_M_over_t0": self.t_M / t0, "T_0": sim.geometry.n_fibres * t0 / 2,
                 "T_M": sim.geometry.n_fibres * self.t_M / 2, "twist_at_t_M": tw.as_dict(),
                 "loading_schedule": sim.config.protocol.loading_schedule, "probes": self.probe_results,
-                "quasi_static_start_ln_t": self.ramp_ln, "settles": self.settles, "broken_bonds": sim.broken_bonds(),
+                "quasi_static_start_ln_t": self.ramp_ln, "settles": self.settles,
+                "separation_criterion": sim.config.protocol.separation_criterion,
+                "t_half_sliding_over_t0": None if self.t_half_sliding is None else self.t_half_sliding / t0,
+                "broken_bonds": sim.broken_bonds(),
                 "steps": self.earlier_steps + sim.engine.step - self.start_step}
 
 

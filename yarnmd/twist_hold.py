@@ -19,6 +19,9 @@ of the pulled ends' force decides whether the yarn keeps its twist:
 - ``"grips"``: the pulled ends are held in x and y and are free along z, where the
   tension t pulls them, as the jaws of the paper's experiments hold the fibres; the free
   ends keep t_0 and s. The grips give whatever orthoradial (and radial) force holds them.
+- ``"azimuth"``: the pulled ends are held on their half-plane through the axis (their
+  azimuth) by a stiff spring, and are free radially and along z; the free ends keep t_0
+  and s. It tells whether holding the ends' radius, as the grips do, matters.
 
 Each hold is one small object handed to :class:`yarnmd.stages.ForceSeparation`; its
 ``apply`` issues its fixes after the tension fixes and returns their IDs, and the probe
@@ -138,7 +141,45 @@ class Grips(TwistHold):
         return free + ["grip_xy"]
 
 
-HOLDS: dict[str, type[TwistHold]] = {h.name: h for h in (EndShear, TensionShear, Grips)}
+class Azimuth(TwistHold):
+    """The pulled ends are held on their half-plane through the axis: a spring of the bond
+    stiffness pulls each back along e_phi of its azimuth phi_0 at the separation's start,
+    F = -k (r sin(phi - phi_0)) e_phi(phi_0); they stay free radially and along z. The free
+    ends keep t_0 and s. Against the grips, this lets the pulled ends move in and out."""
+
+    name = "azimuth"
+
+    def __init__(self):
+        self.phi0 = None  # {end bead id: (cos phi_0, sin phi_0)}, set at the first apply
+
+    def apply(self, sim):
+        if not twisted(sim):
+            return Grips().apply(sim)  # an untwisted yarn: nothing to hold but the ends' place
+        free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
+        g = sim.geometry
+        if self.phi0 is None:
+            x = sim.positions()
+            axis = x[:, :2].mean(axis=0)
+            ends = np.concatenate([g.bottom_ends[g.brush[g.fibre[g.bottom_ends]] == 0],
+                                   g.top_ends[g.brush[g.fibre[g.top_ends]] == 1]])
+            phi = np.arctan2(x[ends, 1] - axis[1], x[ends, 0] - axis[0])
+            self.phi0 = {int(i) + 1: (math.cos(f), math.sin(f)) for i, f in zip(ends, phi)}
+        k = sim.beads.bond_stiffness
+        sim.engine.command("fix pulled_phi all property/atom d_phi_cos d_phi_sin")
+        sim.engine.command("\n".join(f"set atom {i} d_phi_cos {c:.17g} d_phi_sin {s:.17g}"
+                                      for i, (c, s) in self.phi0.items()))
+        # u = r sin(phi - phi_0), the end's offset along e_phi(phi_0) = (-sin phi_0, cos phi_0)
+        sim.engine.command(f"""
+            group pulled_ends union bottom_A top_B
+            variable azimuth_u atom (y-v_yarn_yc)*d_phi_cos-(x-v_yarn_xc)*d_phi_sin
+            variable azimuth_fx atom {k:.10g}*v_azimuth_u*d_phi_sin
+            variable azimuth_fy atom -{k:.10g}*v_azimuth_u*d_phi_cos
+            fix azimuth pulled_ends addforce v_azimuth_fx v_azimuth_fy 0
+        """)
+        return free + ["azimuth"]
+
+
+HOLDS: dict[str, type[TwistHold]] = {h.name: h for h in (EndShear, TensionShear, Grips, Azimuth)}
 
 
 def twist_hold(name: str) -> TwistHold:

@@ -27,17 +27,22 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
-from yarnmd.files import run_file
+from yarnmd.files import read_text, run_file
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "runs"
+
+GRIPS = "protocol.twist_hold=\"grips\""
 
 #: The two saturated points of issue 12 (yarnmd 0.3's campaign settings: L/R = 60, l = d/2).
 POINTS = {
     "N20_mu1": ["yarn.n_fibres=20", "material.friction=1.0", "protocol.twist_turns=3.02"],
     "N40_mu05": ["yarn.n_fibres=40", "material.friction=0.5", "protocol.twist_turns=4.27"],
+    # a small twist (H = 1.9), where the old protocol kept 95 % of its twist and gave eq. 2
+    "N20_mu1_H2": ["yarn.n_fibres=20", "material.friction=1.0", "protocol.twist_turns=1.51"],
 }
 COMMON = ["yarn.length_over_radius=60", "yarn.bead_spacing=5e-4", "numerics.dump_interval=0",
           "protocol.loading_schedule=\"constant\"", "numerics.calibrate_friction=false",
@@ -47,7 +52,8 @@ COMMON = ["yarn.length_over_radius=60", "yarn.bead_spacing=5e-4", "numerics.dump
 #: from the point's twisted yarn.
 SEPARATION_KEYS = {"protocol.loading_rate", "protocol.sliding_factor", "protocol.loading_schedule",
                    "protocol.probe_loading_rate", "protocol.probe_margin", "protocol.twist_hold",
-                   "protocol.max_tension_ratio"}
+                   "protocol.max_tension_ratio", "protocol.separation_criterion", "protocol.separation_damping",
+                   "protocol.separation_slip"}
 
 #: name: (point, overrides). "base" of each point is the old protocol (s fixed at t_0 r theta / L).
 VARIANTS = {
@@ -74,6 +80,28 @@ VARIANTS = {
     "N40_mu05/tension": ("N40_mu05", ["protocol.twist_hold=\"tension\""]),
     "N40_mu05/grips_rate_x0.5": ("N40_mu05", ["protocol.twist_hold=\"grips\"", "protocol.loading_rate=0.01"]),
     "N20_mu1/grips_spacing_d4": ("N20_mu1", ["protocol.twist_hold=\"grips\"", "yarn.bead_spacing=2.5e-4"]),
+    # session 5: the variants of the issue not run before
+    "N20_mu1_H2/base": ("N20_mu1_H2", []),
+    "N20_mu1_H2/grips": ("N20_mu1_H2", [GRIPS]),
+    "N20_mu1_H2/tension": ("N20_mu1_H2", ["protocol.twist_hold=\"tension\""]),
+    "N20_mu1_H2/azimuth": ("N20_mu1_H2", ["protocol.twist_hold=\"azimuth\""]),
+    "N20_mu1/azimuth": ("N20_mu1", ["protocol.twist_hold=\"azimuth\""]),
+    # a weak drag on the absolute bead velocities (the paper's code), damping ratio of the
+    # slowest transverse mode (the preparation uses 0.5)
+    "N20_mu1/drag_0.01": ("N20_mu1", ["protocol.separation_damping=0.01"]),
+    "N20_mu1/drag_0.05": ("N20_mu1", ["protocol.separation_damping=0.05"]),
+    "N20_mu1/drag_0.05_rate_x0.5": ("N20_mu1", ["protocol.separation_damping=0.05", "protocol.loading_rate=0.01"]),
+    "N20_mu1/grips_drag_0.05": ("N20_mu1", [GRIPS, "protocol.separation_damping=0.05"]),
+    # linear ramps: 3 t_0 per L/c is d ln t = 0.02 per L/c at t = 150 t_0 (ln 5), as the
+    # exponential ramp has there
+    "N20_mu1/grips_linear": ("N20_mu1", [GRIPS, "protocol.loading_schedule=\"linear\"", "protocol.loading_rate=3.0"]),
+    "N20_mu1/grips_linear_rate_x0.5": ("N20_mu1", [GRIPS, "protocol.loading_schedule=\"linear\"",
+                                                    "protocol.loading_rate=1.5"]),
+    # loading past the detection, until the median fibre has slipped L / 10
+    "N20_mu1/grips_pull_out": ("N20_mu1", [GRIPS, "protocol.separation_criterion=\"pull_out\"",
+                                           "protocol.separation_slip=0.1"]),
+    "N20_mu1/grips_rate_x0.25": ("N20_mu1", [GRIPS, "protocol.loading_rate=0.005"]),
+    "N40_mu05/azimuth": ("N40_mu05", ["protocol.twist_hold=\"azimuth\""]),
 }
 #: Variants that ran with a version of the code that is gone: 'tension' with the lever arm of
 #: each pulled end its current radius (before commit 0bf1686, which fixed it at the radius
@@ -127,8 +155,9 @@ def _branch(base: Path, target: Path, overrides: list[str]) -> None:
             if inside and line.split("=")[0].strip() == field:
                 line, done = f"{field} = {value}", True
             lines.append(line)
-        if not done:
-            raise SystemExit(f"{key} not in the base config")
+        if not done:  # a field newer than the base's config.toml: add it to its section
+            at = lines.index(f"[{section}]") + 1
+            lines.insert(at, f"{field} = {value}")
         config = "\n".join(lines) + "\n"
     (tmp / "config.toml").write_text(config)
     tmp.rename(target)
@@ -174,6 +203,31 @@ def run(names: list[str], jobs: int) -> None:
             print(line, flush=True)
 
 
+def _frame(path: Path, name: str) -> pd.DataFrame:
+    """The last frame of a dump (or its committed .gz), sorted by atom id."""
+    lines = read_text(run_file(path, name)).splitlines()
+    head = max(i for i, line in enumerate(lines) if line.startswith("ITEM: ATOMS"))
+    rows = np.array([line.split() for line in lines[head + 1:]], dtype=float)
+    frame = pd.DataFrame(rows, columns=lines[head].split()[2:])
+    return frame.sort_values("id").reset_index(drop=True)
+
+
+def slip_by_radius(path: Path) -> dict:
+    """Which fibres slid: each fibre's axial displacement from the end of the twist to the
+    end of the separation, |dz| / L, against its mean distance from the axis after the
+    twist. The paper's model (eq. 6a) confines a fibre by its own curvature, r theta^2 / L^2:
+    the fibres near the axis hold least and slide first (negative correlation)."""
+    a, b = _frame(path, "twist_end.lammpstrj"), _frame(path, "separate_end.lammpstrj")
+    a["r"] = np.hypot(a.xu - a.xu.mean(), a.yu - a.yu.mean())
+    a["slip"] = (b.zu - a.zu).abs()
+    fibres = a.groupby("mol").agg(r=("r", "mean"), slip=("slip", "mean")).sort_values("r")
+    length = a.zu.max() - a.zu.min()
+    half = len(fibres) // 2
+    return {"slip_r_correlation": float(np.corrcoef(fibres.r, fibres.slip)[0, 1]),
+            "slip_inner_half": float(fibres.slip.iloc[:half].median() / length),
+            "slip_outer_half": float(fibres.slip.iloc[half:].median() / length)}
+
+
 def _first(history: pd.DataFrame, fraction: float) -> float:
     hit = history[history.sliding_fraction >= fraction]
     return float(math.log(hit.t_over_t0.iloc[0])) if len(hit) else float("nan")
@@ -199,6 +253,7 @@ def table() -> pd.DataFrame:
                 "R_twist_mm": 1e3 * r["R"], "R_t_M_mm": 1e3 * r["R_at_t_M"],
                 "ln_t_quarter_sliding": _first(quasi, 0.25), "ln_t_half_sliding": _first(quasi, 0.5),
                 "separate_steps": r["steps"]["separate"], "separate_wall_s": r["wall_time_s"]["separate"],
+                **slip_by_radius(path),
             })
         else:
             row["error"] = r.get("error", "")
@@ -206,9 +261,14 @@ def table() -> pd.DataFrame:
     df = pd.DataFrame(rows)
     df.to_csv(HERE / "table.csv", index=False, float_format="%.5g")
     cols = ["variant", "twist_hold", "ln_TM_T0", "eq2_ln", "eq6b_ln", "H", "theta_twist", "theta_t_M", "R_twist_mm",
-            "R_t_M_mm", "ln_t_quarter_sliding", "separate_steps", "separate_wall_s"]
+            "R_t_M_mm", "ln_t_quarter_sliding", "ln_t_half_sliding", "slip_r_correlation", "slip_inner_half",
+            "slip_outer_half", "separate_steps", "separate_wall_s"]
     done = df[df.status == "done"][cols] if "ln_TM_T0" in df else df
-    (HERE / "table.md").write_text(done.to_markdown(index=False, floatfmt=".3g") + "\n")
+    failed = df[df.status != "done"][["variant", "twist_hold", "status", "error"]] if "error" in df else None
+    text = done.to_markdown(index=False, floatfmt=".3g") + "\n"
+    if failed is not None and len(failed):
+        text += "\nVariants that did not finish:\n\n" + failed.to_markdown(index=False) + "\n"
+    (HERE / "table.md").write_text(text)
     return df
 
 

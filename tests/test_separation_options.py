@@ -1,0 +1,56 @@
+"""Options of the force separation for the experiments of issue 12, on the 4-fibre yarn:
+loading past the detection, a linear ramp, a drag on the bead velocities; and the run
+folders of earlier campaigns keep their names when options are added."""
+
+import pytest
+
+from yarnmd.build import build, config_hash
+from yarnmd.config import LATER_FIELDS, load_config
+from yarnmd.simulation import run
+from yarnmd.sweep import load_sweep
+
+TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e-4", "numerics.dump_interval=0",
+        "numerics.calibrate_friction=false", "protocol.loading_schedule=constant", "protocol.twist_hold=grips"]
+
+
+def _run(tmp, name, *overrides):
+    return run(build(load_config(overrides=TINY + list(overrides)), tmp / name).directory, quiet=True)
+
+
+def test_a_field_at_its_later_default_leaves_the_hash_alone():
+    plain = load_config()
+    assert "separation_damping" not in plain.identity()["protocol"]
+    assert config_hash(plain) == config_hash(load_config(overrides=[f"{k}={v!r}".replace("'", '"')
+                                                                    for k, v in LATER_FIELDS.items()]))
+    assert config_hash(plain) != config_hash(load_config(overrides=["protocol.separation_damping=0.01"]))
+
+
+def test_campaign_points_keep_the_folders_they_ran_in():
+    # validation/fig2c ran before the separation options were added; its folders are named
+    # by the hash of each point's config
+    names = [p.name for p in load_sweep("validation/fig2c/sweep.toml").points()]
+    assert names[0] == "n_fibres=20_friction=1_twist_turns=0_12c8241b"
+    assert "n_fibres=20_friction=1_twist_turns=3.02_41654a57" in names
+
+
+@pytest.mark.lammps
+def test_loading_past_the_detection_follows_the_same_path_and_holds_more(tmp_path):
+    # measured: half sliding at t / t_0 = 2.717 on both runs; the median fibre has slipped
+    # L / 10 at 3.82 t_0
+    sliding = _run(tmp_path, "sliding", "protocol.twist_turns=1")
+    pull_out = _run(tmp_path, "pull_out", "protocol.twist_turns=1", "protocol.separation_criterion=pull_out",
+                    "protocol.separation_slip=0.1")
+    separate = pull_out["stages"]["separate"]
+    # the same yarn under the same loading: it passes half sliding at the same tension
+    assert separate["t_half_sliding_over_t0"] == pytest.approx(sliding["T_M_over_T0"], rel=1e-9)
+    assert pull_out["T_M_over_T0"] > 1.1 * sliding["T_M_over_T0"]
+
+
+@pytest.mark.lammps
+def test_a_linear_ramp_invents_no_amplification(tmp_path):
+    # An untwisted brush slides out about sqrt(sliding_factor) = 3 L/c after t passes t_0:
+    # at 0.02 t_0 per L/c (d ln t = 0.02 per L/c at t_0, as the exponential ramp) the
+    # detection overshoots by 5 % (measured: 1.050), at 0.06 by 15 % (measured: 1.150).
+    r = _run(tmp_path, "linear", "protocol.twist_turns=0", "protocol.loading_schedule=linear",
+             "protocol.loading_rate=0.02")
+    assert r["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
