@@ -1,6 +1,6 @@
-"""Options of the force separation for the experiments of issue 12, on the 4-fibre yarn:
-loading past the detection, a linear ramp, a drag on the bead velocities; and the run
-folders of earlier campaigns keep their names when options are added."""
+"""Protocol options added for the experiments of issue 12, on the 4-fibre yarn: loading
+past the detection, a linear ramp, a drag on the bead velocities, a ramp of the twisting
+forces; and the run folders of earlier campaigns keep their names when options are added."""
 
 import pytest
 
@@ -54,3 +54,14 @@ def test_a_linear_ramp_invents_no_amplification(tmp_path):
     r = _run(tmp_path, "linear", "protocol.twist_turns=0", "protocol.loading_schedule=linear",
              "protocol.loading_rate=0.02")
     assert r["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
+
+
+@pytest.mark.lammps
+def test_a_twisting_force_ramp_changes_the_path_not_the_twisted_yarn(tmp_path):
+    # measured: theta 6.698 rad at once, 6.651 over a 10 L/c ramp (-0.7 %); ln T_M/T_0 1.000
+    # and 0.990
+    at_once = _run(tmp_path, "at_once", "protocol.twist_turns=1")
+    ramped = _run(tmp_path, "ramped", "protocol.twist_turns=1", "protocol.twist_ramp_time=10")
+    assert ramped["stages"]["twist"]["steps"] > at_once["stages"]["twist"]["steps"]  # the ramp ran
+    assert ramped["theta"] == pytest.approx(at_once["theta"], rel=0.02)
+    assert ramped["ln_T_M_over_T0"] == pytest.approx(at_once["ln_T_M_over_T0"], rel=0.05)

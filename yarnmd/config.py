@@ -205,6 +205,9 @@ class Protocol(_Section):
                               _between(0.0, 0.1))
     twist_turns: float = _param(2.0, "nominal twist theta / 2 pi imposed by the orthoradial end forces", "turns",
                                 _non_negative)
+    twist_ramp_time: float = _param(0.0, "the orthoradial twisting forces s rise linearly from 0 over this time; "
+                                    "0: applied at once (a large twist, gamma ~ 0.7, can then run away)", "L/c",
+                                    _non_negative)
     twist_friction: float = _param(0.05, "friction coefficient while twisting (the paper: 0.05)", "",
                                    _non_negative)
     separation: str = _param("force", "'force': raise the tension on brush ends until they separate (the paper's "
@@ -283,7 +286,8 @@ class Numerics(_Section):
 
 #: Fields added after campaigns were run, with their defaults: at the default they are left
 #: out of a config's identity (its hash), so the folders of those campaigns keep their names.
-LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0}
+LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
+                "protocol.twist_ramp_time": 0.0}
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

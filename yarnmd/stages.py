@@ -112,11 +112,16 @@ def _set_axis(sim) -> None:
     sim.engine.command(f"variable yarn_xc equal {xc:.17g}\nvariable yarn_yc equal {yc:.17g}")
 
 
-def _twist_fixes(sim, top: str = "top_ends", bottom: str = "bottom_ends") -> None:
+def _twist_fixes(sim, top: str = "top_ends", bottom: str = "bottom_ends", ramp: float = 0.0) -> None:
     """Orthoradial end forces s = t_0 r theta / L, +e_phi on the ``top`` ends, -e_phi on
-    the ``bottom`` ends (L: the fibre length); fix IDs twist_top, twist_bottom."""
+    the ``bottom`` ends (L: the fibre length); fix IDs twist_top, twist_bottom. With
+    ``ramp`` > 0 (s), s rises linearly from 0 to that over the time ``ramp`` from now."""
     _set_axis(sim)
-    orthoradial_fixes(sim, "twist", top, bottom, f"{shear_coefficient(sim):.10g}")
+    k = f"{shear_coefficient(sim):.10g}"
+    if ramp > 0:
+        start, end = sim.engine.time, sim.engine.time + ramp
+        k += f"*((time-{start:.17g})/{ramp:.10g}*(time<{end:.17g})+(time>={end:.17g}))"
+    orthoradial_fixes(sim, "twist", top, bottom, k)
 
 
 def _measure(sim):
@@ -206,7 +211,7 @@ class Twist(Stage):
             self._clamps(sim)
         else:
             _tension_fixes(sim)
-            _twist_fixes(sim)
+            _twist_fixes(sim, ramp=sim.config.protocol.twist_ramp_time * sim.beads.transit_time)
         sim.engine.command(f"fix calm all viscous {sim.beads.twist_drag:.10g}")
         self.locked = False
 
