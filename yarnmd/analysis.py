@@ -216,6 +216,19 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         exps = local_exponents(tension_profiles(at_peak_positions, fibre, bonds), at_peak.fibre_twist, L,
                                brush=fibre_brush)
         row["mu_eq5"] = float(np.nanmedian(exps["mu_eq5"])) if exps["mu_eq5"].notna().any() else float("nan")
+        # Which fibres slid: each fibre's axial displacement from the twisted yarn to t_M,
+        # along its pull and relative to the other brush (as the separation measures it). t_M
+        # is where half of them slide; eq. 5 holds on a sliding fibre, whose friction is
+        # fully mobilised, so its mu is the median over the half that slid most.
+        dz = np.bincount(fibre, at_peak_positions[:, 2] - positions[:, 2], minlength=n) / np.bincount(fibre)
+        a_fibres = fibre_brush == 0
+        slip = np.where(a_fibres, -(dz - dz[~a_fibres].mean()), dz - dz[a_fibres].mean()) / L
+        exps["slip"] = slip[exps["fibre"].to_numpy()]
+        sliding = exps[exps["slip"] >= exps["slip"].median()]["mu_eq5"]
+        row["mu_eq5_sliding"] = float(np.nanmedian(sliding)) if sliding.notna().any() else float("nan")
+        # > 0: the outer fibres slid first; the paper's model (eq. 6a) has the inner ones first
+        row["slip_r_correlation"] = float(np.corrcoef(exps["r"], exps["slip"])[0, 1]) if twist.twist_angle > 0 \
+            else float("nan")
         row["_exponents"] = exps
     row["_history"] = history
     row["_positions"] = (positions, brush)

@@ -11,7 +11,8 @@ COLUMNS = [("run", "run", "{}"), ("N", "N", "{}"), ("mu_m", "mu_m", "{:g}"), ("L
            ("gamma", "gamma", "{:.3g}"), ("H", "H", "{:.3g}"), ("T_M_over_T0", "T_M/T_0", "{:.4g}"),
            ("ln_T_M_over_T0", "ln", "{:.3f}"), ("eq2_ln", "eq. 2 ln", "{:.3f}"), ("eq6b_ln", "eq. 6b ln", "{:.3f}"),
            ("eq7b_ln", "eq. 7b ln", "{:.3f}"),
-           ("mu_eq5", "mu (eq. 5)", "{:.3g}")]
+           ("mu_eq5", "mu (eq. 5)", "{:.3g}"), ("mu_eq5_sliding", "mu (eq. 5, sliding half)", "{:.3g}"),
+           ("slip_r_correlation", "corr(r, slip)", "{:.2f}")]
 
 
 def markdown_table(table) -> str:

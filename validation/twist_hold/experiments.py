@@ -219,8 +219,12 @@ def slip_by_radius(path: Path) -> dict:
     the fibres near the axis hold least and slide first (negative correlation)."""
     a, b = _frame(path, "twist_end.lammpstrj"), _frame(path, "separate_end.lammpstrj")
     a["r"] = np.hypot(a.xu - a.xu.mean(), a.yu - a.yu.mean())
-    a["slip"] = (b.zu - a.zu).abs()
-    fibres = a.groupby("mol").agg(r=("r", "mean"), slip=("slip", "mean")).sort_values("r")
+    a["dz"] = b.zu - a.zu
+    fibres = a.groupby("mol").agg(r=("r", "mean"), dz=("dz", "mean"), brush=("type", "first"))
+    # along each fibre's pull (brush A, type 1, down), relative to the other brush's mean
+    in_a = fibres.brush == 1
+    fibres["slip"] = np.where(in_a, -(fibres.dz - fibres.dz[~in_a].mean()), fibres.dz - fibres.dz[in_a].mean())
+    fibres = fibres.sort_values("r")
     length = a.zu.max() - a.zu.min()
     half = len(fibres) // 2
     return {"slip_r_correlation": float(np.corrcoef(fibres.r, fibres.slip)[0, 1]),
