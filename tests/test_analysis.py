@@ -190,7 +190,10 @@ def test_a_run_of_yarnmd_0_1_0_is_labelled_with_the_physics_it_ran():
     from yarnmd.analysis import _numerics_used
 
     old = {"yarn": {"n_fibres": 10}, "numerics": {"timestep": 0.0}}  # no contact_model, no schedule
-    assert _numerics_used(old) == {"contact_model": "granular", "loading_schedule": "constant", "twist_hold": "shear"}
+    later = {"prestrain": 1e-3, "twist_ramp_time": 0.0, "separation_damping": 0.0, "separation_criterion": "sliding"}
+    assert _numerics_used(old) == {"contact_model": "granular", "loading_schedule": "constant", "twist_hold": "shear",
+                                   **later}
     new = {"numerics": {"contact_model": "hertz/history"},
-           "protocol": {"loading_schedule": "probe", "twist_hold": "grips"}}
-    assert _numerics_used(new) == {"contact_model": "hertz/history", "loading_schedule": "probe", "twist_hold": "grips"}
+           "protocol": {"loading_schedule": "probe", "twist_hold": "grips", "twist_ramp_time": 10.0}}
+    assert _numerics_used(new) == {"contact_model": "hertz/history", "loading_schedule": "probe", "twist_hold": "grips",
+                                   **later, "twist_ramp_time": 10.0}

@@ -277,14 +277,16 @@ class TwistLawFit:
 
 #: What yarnmd 0.1.0 ran with before the config had these fields.
 _BEFORE_THE_FIELD = {("numerics", "contact_model"): "granular", ("protocol", "loading_schedule"): "constant",
-                     ("protocol", "twist_hold"): "shear"}
+                     ("protocol", "twist_hold"): "shear", ("protocol", "prestrain"): 1e-3,
+                     ("protocol", "twist_ramp_time"): 0.0, ("protocol", "separation_damping"): 0.0,
+                     ("protocol", "separation_criterion"): "sliding"}
 
 
 def _numerics_used(raw_config: dict) -> dict:
-    """The contact law, loading schedule and twist hold a run used, from its config.toml as
-    read; a config written by yarnmd 0.1.0 has none of these fields and ran pair_style
-    granular at a constant loading rate, and one before 0.4.0 held the twist by a fixed end
-    shear."""
+    """The contact law, loading schedule, twist hold and other protocol choices a run used,
+    from its config.toml as read; a config written by yarnmd 0.1.0 has none of these fields
+    and ran pair_style granular at a constant loading rate, one before 0.4.0 held the twist
+    by a fixed end shear, one before 0.5.0 had neither twist ramp nor separation drag."""
     return {key: raw_config.get(section, {}).get(key, legacy) for (section, key), legacy in _BEFORE_THE_FIELD.items()}
 
 

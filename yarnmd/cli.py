@@ -136,11 +136,21 @@ def run_run(args) -> int:
         if r.get("theta_at_t_M") and r["theta"] > 0:
             line += f"; the twist at t_M is {r['theta_at_t_M'] / r['theta']:.0%} of the twist after the twist stage"
         print(line)
+    strain = r.get("fibre_strain_at_t_M")
+    if strain is not None and strain > STRETCHED_FIBRES:
+        print(f"  note: at t_M the pulled fibre ends are strained by {strain:.0%} (protocol.prestrain = "
+              f"{r['config']['protocol']['prestrain']:g} times t_M/t_0): the paper's fibres are "
+              f"inextensible, and a stretching yarn loses twist per length; protocol.prestrain=1e-4 (the paper's) "
+              f"with a loading rate of 0.006 keeps it below 2 % (validation/twist_hold)")
     cal = r.get("friction_calibration")
     if cal:
         print("  bead-chain friction: " + ", ".join(
             f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
     return 0
+
+
+#: ``yarnmd run`` notes a fibre strain at t_M above this (5 %).
+STRETCHED_FIBRES = 0.05
 
 
 def _say_size(cfg) -> None:

@@ -397,6 +397,9 @@ class Simulation:
             "R_at_t_M": sep.get("twist_at_t_M", {}).get("R"),
             "t0": sep["t0"], "t_M": sep["t_M"], "T_0": sep["T_0"], "T_M": sep["T_M"],
             "T_M_over_T0": sep["t_M_over_t0"],
+            # the strain of a fibre where it carries t_M (its pulled end): the paper's model
+            # takes the fibres as inextensible
+            "fibre_strain_at_t_M": self.config.protocol.prestrain * sep["t_M"] / sep["t0"],
             "rupture_strain": self.config.material.rupture_strain,
             "broken_bonds": sep.get("broken_bonds", 0),
             "broken_bonds_in_twist": stages["twist"].get("broken_bonds", 0),

@@ -6,8 +6,9 @@ Analyses every finished point under runs/points/ (yarnmd analyze into analysis/)
 writes summary.json and series_table.md: alpha per (N, mu_m) series from the twisted runs
 at the base loading rate (ln(T_M/T_0) = alpha mu_m theta^2 R / L, theta and R measured
 after the twist), against the paper's 0.85; the quasi-static check (half the loading rate
-at the largest twist of a series); zero twist and zero friction. Every number quoted in
-RESULTS.md comes from here.
+at the largest twist of a series); zero twist and zero friction; a twisting-force ramp
+against none; per series, the mu of eq. 5 measured on the sliding fibres and the
+correlation of slip with radius. Every number quoted in RESULTS.md comes from here.
 """
 
 from __future__ import annotations
@@ -29,6 +30,14 @@ def main():
     a = Analysis([HERE / "runs" / "points" / "*"]).compute()
     a.write(HERE / "analysis")
     table = a.table
+    # A point twisted with a ramp of the twisting forces (sweep_5) stands in for the same point
+    # twisted at once only where that one did not finish (it ran away); the ramp check below
+    # compares the two where both did.
+    key = ["twist_hold", "N", "mu_m", "theta_nominal", "L_over_R_nominal", "loading_rate", "packing_fraction_nominal"]
+    at_once = table[table["twist_ramp_time"] == 0]
+    ramped = table[table["twist_ramp_time"] > 0]
+    stand_in = ramped.merge(at_once[key], on=key, how="left", indicator=True)["_merge"].eq("left_only").to_numpy()
+    table = pd.concat([at_once, ramped[stand_in]])
     base = table[np.isclose(table["loading_rate"], BASE_RATE) & np.isclose(table["L_over_R_nominal"], 60)
                  & (table["mu_m"] > 0) & np.isclose(table["packing_fraction_nominal"], 0.8)]
     series = {}
@@ -37,9 +46,14 @@ def main():
             rows = pd.concat([rows, base[(base["twist_hold"] == "grips") & (base["N"] == n) & (base["mu_m"] == mu)
                                          & (base["theta_nominal"] == 0)]])
         fit = fit_twist_law(rows)
+        twisted = rows[rows["theta_nominal"] > 0]
         series[f"{hold}: N={n}, mu_m={mu:g}"] = {**fit.as_dict(), "points": len(rows),
                                                   "H_max": float(rows["H"].max()),
-                                                  "ln_max": float(rows["ln_T_M_over_T0"].max())}
+                                                  "ln_max": float(rows["ln_T_M_over_T0"].max()),
+                                                  # eq. 5 measured on the sliding half of the fibres
+                                                  "mu_eq5_sliding_over_mu_m": float(
+                                                      (twisted["mu_eq5_sliding"] / mu).median()),
+                                                  "slip_r_correlation": float(twisted["slip_r_correlation"].median())}
     overall = {}  # every friction together, per hold and N
     for (hold, n), rows in base.groupby(["twist_hold", "N"]):
         overall[f"{hold}: N={n}, all mu_m"] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
@@ -76,19 +90,28 @@ def main():
                              "phi": [float(ref["packing_fraction"]), float(r["packing_fraction"])],
                              "H": [float(ref["H"]), float(r["H"])], "ln": [float(ref["ln_T_M_over_T0"]), float(r["ln_T_M_over_T0"])],
                              "eq2_ln": [float(ref["eq2_ln"]), float(r["eq2_ln"])]})
+    ramp_checks = []
+    for _, r in ramped[~stand_in].iterrows():
+        ref = at_once.merge(pd.DataFrame([r[key]]), on=key).iloc[0]
+        ramp_checks.append({"N": int(r["N"]), "mu_m": float(r["mu_m"]), "turns_nominal": float(r["theta_nominal"] / (2 * math.pi)),
+                            "theta": [float(ref["theta"]), float(r["theta"])], "H": [float(ref["H"]), float(r["H"])],
+                            "ln": [float(ref["ln_T_M_over_T0"]), float(r["ln_T_M_over_T0"])]})
     untwisted = table[table["theta_nominal"] == 0][["N", "mu_m", "T_M_over_T0"]].to_dict("records")
     frictionless = table[table["mu_m"] == 0][["N", "theta_turns", "T_M_over_T0"]].to_dict("records")
     summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "rate_checks": rate_checks,
-               "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
+               "ramp_checks": ramp_checks, "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
                "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
-    lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | rms vs eq. 6b |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | "
+             "rms vs eq. 6b | mu of eq. 5 (sliding half) / mu_m | corr(r, slip) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = list(series.items()) + list(overall.items())
     for name, f in rows:
+        extra = (f"{f['mu_eq5_sliding_over_mu_m']:.2f} | {f['slip_r_correlation']:+.2f}" if "slip_r_correlation" in f
+                 else " | ")
         lines.append(f"| {name} | {f['n_twisted']} | {f['H_max']:.2f} | {f['ln_max']:.2f} | {f['alpha']:.3f} | "
                      f"{f['alpha_stderr']:.3f} | {f['alpha_over_paper']:.0%} | {f['rms_residual_eq2']:.2f} | "
-                     f"{f['rms_residual_eq6b']:.2f} |")
+                     f"{f['rms_residual_eq6b']:.2f} | {extra} |")
     lines += ["", "| quasi-static check | H | ln at rate 0.02 | ln at half the rate | change |", "|---|---|---|---|---|"]
     for c in rate_checks:
         lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['H']:.2f} | "
@@ -102,6 +125,11 @@ def main():
         for i in (0, 1):
             lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['phi'][i]:.3f} | "
                          f"{c['H'][i]:.2f} | {c['ln'][i]:.2f} | {c['eq2_ln'][i]:.2f} | {c['ln'][i] / c['eq2_ln'][i]:.2f} |")
+    lines += ["", "| twisting forces | theta (rad) | H | ln(T_M/T_0) |", "|---|---|---|---|"]
+    for c in ramp_checks:
+        for i, how in ((0, "at once"), (1, "ramped over 10 L/c")):
+            lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns, {how} | {c['theta'][i]:.2f} | "
+                         f"{c['H'][i]:.2f} | {c['ln'][i]:.2f} |")
     lines += ["", "| no amplification expected | T_M/T_0 |", "|---|---|"]
     lines += [f"| untwisted, N={u['N']}, mu_m={u['mu_m']:g} | {u['T_M_over_T0']:.3f} |" for u in untwisted]
     lines += [f"| no friction, N={u['N']}, {u['theta_turns']:.2f} turns | {u['T_M_over_T0']:.3f} |" for u in frictionless]
