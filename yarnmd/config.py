@@ -278,8 +278,14 @@ class Numerics(_Section):
     dump_interval: float = _param(10.0, "interval of the per-atom dumps; 0: no dumps", "L/c", _non_negative)
     contact_model: str = _param("hertz/history", "'hertz/history': pair_style gran/hertz/history, Hertz normal and "
                                 "Mindlin tangential springs with viscoelastic damping (2x faster); 'granular': "
-                                "pair_style granular hertz/material, mindlin, tsuji damping (the reference)", "",
-                                _one_of("hertz/history", "granular"))
+                                "pair_style granular hertz/material, mindlin, tsuji damping (the reference); "
+                                "'hooke/history': linear normal and tangential springs (the paper's code), equal to "
+                                "the Hertz ones at the overlap hooke_overlap", "",
+                                _one_of("hertz/history", "granular", "hooke/history"))
+    hooke_overlap: float = _param(0.013, "contact_model 'hooke/history': the overlap (fraction of d) at which its "
+                                  "linear springs and damping equal the Hertz contact's secant ones (0.013: the "
+                                  "median overlap at t_M at N = 20, mu_m = 1, 3 turns; 9e-4 after the twist)", "",
+                                  _between(0.0, 0.5))
     bead_rotation: str = _param("frozen", "'frozen': beads do not rotate (fix nve), so they cannot roll past "
                                 "friction; 'free': beads rotate (fix nve/sphere)", "", _one_of("frozen", "free"))
 
@@ -287,7 +293,7 @@ class Numerics(_Section):
 #: Fields added after campaigns were run, with their defaults: at the default they are left
 #: out of a config's identity (its hash), so the folders of those campaigns keep their names.
 LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
-                "protocol.twist_ramp_time": 0.0}
+                "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013}
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

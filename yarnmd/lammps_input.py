@@ -7,6 +7,7 @@ is searched first, so a lab can keep its own variant without forking yarnmd.
 
 from __future__ import annotations
 
+import math
 import string
 from importlib import resources
 from pathlib import Path
@@ -58,6 +59,8 @@ def contact_commands(cfg: Config, beads: BeadModel, friction: float | None = Non
       changing mu issues ``pair_style`` again, which keeps the contact history.
     - ``granular``: ``pair_style granular hertz/material ... mindlin ... damping tsuji``,
       the reference.
+    - ``hooke/history``: ``pair_style gran/hooke/history``, linear springs as in the
+      paper's code, equal to the Hertz ones (secant) at the overlap ``hooke_overlap`` d.
     """
     m = cfg.material
     mu = m.friction if friction is None else friction
@@ -68,6 +71,13 @@ def contact_commands(cfg: Config, beads: BeadModel, friction: float | None = Non
                 f"cutoff {cfg.yarn.fibre_diameter:.10g}")
     kn, kt = hertz_mindlin_stiffness(m.contact_modulus, m.poisson_ratio)
     g = beads.contact_damping
+    if cfg.numerics.contact_model == "hooke/history":
+        # gran/hertz/history is gran/hooke/history times sqrt(R_eff delta), springs and damping
+        # alike: at the overlap hooke_overlap d the two give the same forces
+        d = cfg.yarn.fibre_diameter
+        s = math.sqrt(d / 4.0 * cfg.numerics.hooke_overlap * d)
+        return (f"pair_style gran/hooke/history {kn * s:.10g} {kt * s:.10g} {g * s:.10g} {g * s:.10g} {mu:.10g} 1\n"
+                "pair_coeff * *")
     return f"pair_style gran/hertz/history {kn:.10g} {kt:.10g} {g:.10g} {g:.10g} {mu:.10g} 1\npair_coeff * *"
 
 

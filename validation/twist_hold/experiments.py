@@ -102,6 +102,12 @@ VARIANTS = {
                                            "protocol.separation_slip=0.1"]),
     "N20_mu1/grips_rate_x0.25": ("N20_mu1", [GRIPS, "protocol.loading_rate=0.005"]),
     "N40_mu05/azimuth": ("N40_mu05", ["protocol.twist_hold=\"azimuth\""]),
+    # linear contact springs (the paper's code), equal to the Hertz ones at the median overlap
+    # of N20_mu1/grips at t_M (0.013 d) and after its twist (9.4e-4 d); built and twisted anew
+    "N20_mu1/grips_hooke_tM": ("N20_mu1", [GRIPS, "numerics.contact_model=\"hooke/history\"",
+                                           "numerics.hooke_overlap=0.013"]),
+    "N20_mu1/grips_hooke_twist": ("N20_mu1", [GRIPS, "numerics.contact_model=\"hooke/history\"",
+                                              "numerics.hooke_overlap=9.4e-4"]),
 }
 #: Variants that ran with a version of the code that is gone: 'tension' with the lever arm of
 #: each pulled end its current radius (before commit 0bf1686, which fixed it at the radius
