@@ -1,6 +1,9 @@
 """Protocol options added for the experiments of issue 12, on the 4-fibre yarn: loading
 past the detection, a linear ramp, a drag on the bead velocities, a ramp of the twisting
-forces; and the run folders of earlier campaigns keep their names when options are added."""
+forces, linear contact springs; and the run folders of earlier campaigns keep their names
+when options are added."""
+
+import math
 
 import pytest
 
@@ -65,3 +68,22 @@ def test_a_twisting_force_ramp_changes_the_path_not_the_twisted_yarn(tmp_path):
     assert ramped["stages"]["twist"]["steps"] > at_once["stages"]["twist"]["steps"]  # the ramp ran
     assert ramped["theta"] == pytest.approx(at_once["theta"], rel=0.02)
     assert ramped["ln_T_M_over_T0"] == pytest.approx(at_once["ln_T_M_over_T0"], rel=0.05)
+
+
+def test_linear_contact_springs_equal_the_hertz_ones_at_the_matching_overlap():
+    # gran/hertz/history is gran/hooke/history times sqrt(R_eff delta): at delta = hooke_overlap d
+    # the normal and tangential forces and the damping of the two styles are the same
+    from yarnmd.beads import BeadModel
+    from yarnmd.lammps_input import contact_commands
+
+    hertz_cfg = load_config()
+    hooke_cfg = load_config(overrides=['numerics.contact_model="hooke/history"', "numerics.hooke_overlap=0.01"])
+    beads = BeadModel.from_config(hertz_cfg)
+    hertz = [float(v) for v in contact_commands(hertz_cfg, beads).split()[2:6]]
+    hooke_line = contact_commands(hooke_cfg, beads).splitlines()[0]
+    assert hooke_line.startswith("pair_style gran/hooke/history")
+    hooke = [float(v) for v in hooke_line.split()[2:6]]
+    d = hertz_cfg.yarn.fibre_diameter
+    delta, r_eff = 0.01 * d, d / 4
+    for k_hertz, k_hooke in zip(hertz, hooke):  # kn, kt, gamma_n, gamma_t
+        assert k_hooke * delta == pytest.approx(k_hertz * math.sqrt(r_eff * delta) * delta, rel=1e-9)
