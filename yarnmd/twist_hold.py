@@ -51,6 +51,16 @@ def orthoradial_fixes(sim, prefix: str, top: str, bottom: str, coefficient: str)
     return [f"{prefix}_top", f"{prefix}_bottom"]
 
 
+def pulled_ends_from_axis(sim) -> tuple[list[int], np.ndarray]:
+    """The atom IDs of the pulled ends (brush A's bottom ends, brush B's top ends) and their
+    (x, y) from the yarn axis (the mean bead position), now."""
+    g = sim.geometry
+    ends = np.concatenate([g.bottom_ends[g.brush[g.fibre[g.bottom_ends]] == 0],
+                           g.top_ends[g.brush[g.fibre[g.top_ends]] == 1]])
+    x = sim.positions()
+    return [int(i) + 1 for i in ends], x[ends, :2] - x[:, :2].mean(axis=0)
+
+
 def twisted(sim) -> bool:
     """False for an untwisted yarn: it gets no orthoradial forces (and pays for no variables)."""
     return sim.config.protocol.twist_turns > 0
@@ -110,13 +120,9 @@ class TensionShear(TwistHold):
         k0 = shear_coefficient(sim)
         t0 = sim.beads.stretching_tension
         free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{k0:.10g}")
-        g = sim.geometry
         if self.lever is None:
-            x = sim.positions()
-            axis = x[:, :2].mean(axis=0)
-            ends = np.concatenate([g.bottom_ends[g.brush[g.fibre[g.bottom_ends]] == 0],
-                                   g.top_ends[g.brush[g.fibre[g.top_ends]] == 1]])
-            self.lever = {int(i) + 1: float(np.hypot(*(x[i, :2] - axis))) for i in ends}
+            ids, xy = pulled_ends_from_axis(sim)
+            self.lever = {i: float(r) for i, r in zip(ids, np.hypot(xy[:, 0], xy[:, 1]))}
         sim.engine.command("fix pulled_lever all property/atom d_pulled_lever")
         sim.engine.command("\n".join(f"set atom {i} d_pulled_lever {r:.17g}" for i, r in self.lever.items()))
         pulled = orthoradial_fixes(sim, "pulled_twist", "top_B", "bottom_A",
@@ -156,14 +162,10 @@ class Azimuth(TwistHold):
         if not twisted(sim):
             return Grips().apply(sim)  # an untwisted yarn: nothing to hold but the ends' place
         free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
-        g = sim.geometry
         if self.phi0 is None:
-            x = sim.positions()
-            axis = x[:, :2].mean(axis=0)
-            ends = np.concatenate([g.bottom_ends[g.brush[g.fibre[g.bottom_ends]] == 0],
-                                   g.top_ends[g.brush[g.fibre[g.top_ends]] == 1]])
-            phi = np.arctan2(x[ends, 1] - axis[1], x[ends, 0] - axis[0])
-            self.phi0 = {int(i) + 1: (math.cos(f), math.sin(f)) for i, f in zip(ends, phi)}
+            ids, xy = pulled_ends_from_axis(sim)
+            phi = np.arctan2(xy[:, 1], xy[:, 0])
+            self.phi0 = {i: (math.cos(f), math.sin(f)) for i, f in zip(ids, phi)}
         k = sim.beads.bond_stiffness
         sim.engine.command("fix pulled_phi all property/atom d_phi_cos d_phi_sin")
         sim.engine.command("\n".join(f"set atom {i} d_phi_cos {c:.17g} d_phi_sin {s:.17g}"
