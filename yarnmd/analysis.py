@@ -208,7 +208,7 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         "steps": sum(result["steps"].values()), "wall_time_s": sum(v or 0 for v in result["wall_time_s"].values()),
     }
     if profiles and not staple and files["separate_end_bonds.dump"].exists():
-        from .tension import local_exponents, read_bond_dump, tension_profiles
+        from .tension import UNTWISTED, local_exponents, read_bond_dump, tension_profiles
 
         check_dump(files["separate_end_bonds.dump"])
         bonds = read_bond_dump(files["separate_end_bonds.dump"])
@@ -227,8 +227,8 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         sliding = exps[exps["slip"] >= exps["slip"].median()]["mu_eq5"]
         row["mu_eq5_sliding"] = float(np.nanmedian(sliding)) if sliding.notna().any() else float("nan")
         # > 0: the outer fibres slid first; the paper's model (eq. 6a) has the inner ones first
-        row["slip_r_correlation"] = float(np.corrcoef(exps["r"], exps["slip"])[0, 1]) if twist.twist_angle > 0 \
-            else float("nan")
+        row["slip_r_correlation"] = (float(np.corrcoef(exps["r"], exps["slip"])[0, 1])
+                                     if twist.twist_angle > UNTWISTED else float("nan"))
         row["_exponents"] = exps
     row["_history"] = history
     row["_positions"] = (positions, brush)
