@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -31,7 +32,13 @@ import numpy as np
 import pandas as pd
 
 HERE = Path(__file__).resolve().parent
-RUNS = ["N20_mu1__grips", "N40_mu05__grips"]
+FIG2C = HERE.parent / "fig2c" / "runs" / "points"
+#: The two points of this folder, and one twist at mu_m = 0.5 across N from validation/fig2c
+RUNS = [HERE / "runs" / "N20_mu1__grips", HERE / "runs" / "N40_mu05__grips",
+        FIG2C / "n_fibres=10_friction=0.5_twist_turns=3.02_e8501be7",
+        FIG2C / "n_fibres=20_friction=0.5_twist_turns=3.02_c0a3837b",
+        FIG2C / "n_fibres=40_friction=0.5_twist_turns=3.7_563e612a",
+        FIG2C / "n_fibres=100_friction=0.5_twist_turns=3.02_fbd8907e"]
 BINS = [0.0, 0.5, 0.7, 0.85, 1.2]
 
 
@@ -46,6 +53,10 @@ def fibre_contacts(run: Path, restart: str) -> pd.DataFrame:
     from lammps import lammps
 
     result = json.loads((run / "result.json").read_text())
+    if "separate" not in result["stages"]:  # a run still going: its twisted yarn only
+        result["stages"]["separate"] = {"twist_at_t_M": {}}
+    result.setdefault("R", result["stages"]["twist"]["twist"]["R"])
+    result.setdefault("t0", result["beads"]["stretching_tension"])
     here = os.getcwd()
     os.chdir(run)  # LAMMPS reads settings.lmp and the restart by names relative to the run folder
     try:
@@ -79,7 +90,7 @@ def fibre_contacts(run: Path, restart: str) -> pd.DataFrame:
                      dtype=float)
     own = tension * r * theta ** 2 / length ** 2  # t r / p^2, N per m
     t0 = result["t0"]
-    return pd.DataFrame({"run": run.name, "state": restart.split(".")[0], "N": n, "fibre": np.arange(n),
+    return pd.DataFrame({"run": re.sub(r"_[0-9a-f]{8}$", "", run.name), "state": restart.split(".")[0], "N": n, "fibre": np.arange(n),
                          "r_over_R": r / result["R"], "t_over_t0": tension / t0,
                          "normal_per_length_over_t0": total / length / t0,
                          "normal_over_own_confinement": total / length / own})
@@ -99,8 +110,8 @@ def main() -> None:
     ap.add_argument("--table", action="store_true", help="only write contacts.md from contacts.csv")
     a = ap.parse_args()
     if not a.table:
-        frames = [fibre_contacts(HERE / "runs" / name, restart) for name in RUNS
-                  for restart in ("twist.restart", "separate.restart")]
+        frames = [fibre_contacts(run, restart) for run in RUNS for restart in ("twist.restart", "separate.restart")
+                  if (run / restart).exists() and (run / "result.json").exists()]
         pd.concat(frames).to_csv(HERE / "contacts.csv", index=False, float_format="%.5g")
     text = table(pd.read_csv(HERE / "contacts.csv"))
     (HERE / "contacts.md").write_text("Median per radial layer; see contacts.py.\n\n" + text + "\n")
