@@ -150,18 +150,29 @@ def plot_yarn(positions, brush, ax=None):
 
 
 def plot_tension_exponents(exponents, ax=None):
-    """|d ln t/dz| against r/p^2 per fibre, with eq. 5's lines for mu = mu_m and 1.13 mu_m."""
+    """|d ln t/dz| against r/p^2 per fibre, with eq. 5's lines for mu = 1.13 mu_m (dashed).
+
+    One colour per mu_m; filled: the half of each run's fibres that slid most by t_M
+    (eq. 5 is about a sliding fibre), open: the others (with a ``slip`` column; else all
+    filled)."""
+    import pandas as pd
+
     ax = _axes(ax)
-    for (mu, run), e in exponents.groupby(["mu_m", "run"]):
-        ax.plot(e["r_over_p2"], e["dlnt_dz"].abs(), "o", ms=3, label=f"{Path(run).name}")
-    xmax = float(np.nanmax(exponents["r_over_p2"])) if len(exponents) else 1.0
-    x = np.linspace(0, xmax * 1.05, 50)
-    for mu in sorted(set(exponents["mu_m"])):
-        ax.plot(x, mu * x, "k:", lw=1)
-        ax.plot(x, model.MU_OVER_MU_M_SIMULATION * mu * x, "k--", lw=1)
+    x = np.linspace(0, (float(np.nanmax(exponents["r_over_p2"])) if len(exponents) else 1.0) * 1.05, 50)
+    for k, (mu, e) in enumerate(exponents.groupby("mu_m")):
+        colour = f"C{k}"
+        if "slip" in e:
+            sliding = e.groupby("run")["slip"].transform(lambda s: s >= s.median()).astype(bool)
+        else:
+            sliding = pd.Series(True, index=e.index)
+        ax.plot(e["r_over_p2"][sliding], e["dlnt_dz"][sliding].abs(), "o", ms=2.5, color=colour,
+                label=f"$\\mu_m$ = {mu:g}, sliding half")
+        ax.plot(e["r_over_p2"][~sliding], e["dlnt_dz"][~sliding].abs(), "o", ms=2.5, mfc="none", mew=0.5,
+                color=colour)
+        ax.plot(x, model.MU_OVER_MU_M_SIMULATION * mu * x, "--", color=colour, lw=1)
     ax.set_xlabel("$r/p^2$ (1/m)")
     ax.set_ylabel("$|d\\ln t/dz|$ (1/m)")
-    ax.set_title("eq. 5: dotted $\\mu_m$, dashed $1.13\\,\\mu_m$", fontsize=7)
+    ax.set_title("eq. 5, dashed: $\\mu = 1.13\\,\\mu_m$; open: fibres that held", fontsize=7)
     ax.legend(fontsize=5)
     return ax
 
