@@ -249,6 +249,12 @@ def table() -> pd.DataFrame:
         path = folder(name)
         f = path / "result.json"
         if not f.exists():
+            if (path / "state.json").exists():  # started and stopped before it finished
+                done = list(json.loads((path / "state.json").read_text())["stages"])
+                hold = next((o.split("=", 1)[1].strip('"') for o in overrides if o.startswith("protocol.twist_hold")),
+                            "shear")
+                rows.append({"variant": name, "change": " ".join(overrides), "status": "stopped",
+                             "twist_hold": hold, "error": f"stopped; stages done: {', '.join(done)}"})
             continue
         r = json.loads(f.read_text())
         row = {"variant": name, "change": " ".join(overrides) or "(old protocol)", "status": r.get("status"),
