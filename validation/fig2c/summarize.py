@@ -96,10 +96,23 @@ def main():
         ramp_checks.append({"N": int(r["N"]), "mu_m": float(r["mu_m"]), "turns_nominal": float(r["theta_nominal"] / (2 * math.pi)),
                             "theta": [float(ref["theta"]), float(r["theta"])], "H": [float(ref["H"]), float(r["H"])],
                             "ln": [float(ref["ln_T_M_over_T0"]), float(r["ln_T_M_over_T0"])]})
+    # the trend in N at mu_m = 0.5, beside the confinement measured in validation/twist_hold
+    contacts = pd.read_csv(HERE.parent / "twist_hold" / "contacts.csv")
+    sliding_layer = contacts[(contacts["state"] == "twist") & contacts["run"].str.contains("friction=0.5")
+                             & contacts["r_over_R"].between(0.7, 0.85)]
+    n_trend = []
+    for name, f in series.items():
+        if name.startswith("grips:") and name.endswith("mu_m=0.5"):
+            n = int(name.split("N=")[1].split(",")[0])
+            layer = sliding_layer[sliding_layer["N"] == n]["normal_over_own_confinement"]
+            n_trend.append({"N": n, "n_twisted": f["n_twisted"], "alpha": f["alpha"], "alpha_stderr": f["alpha_stderr"],
+                            "alpha_over_paper": f["alpha_over_paper"],
+                            "mu_eq5_sliding_over_mu_m": f["mu_eq5_sliding_over_mu_m"],
+                            "confinement_0.7_0.85": float(layer.median()) if len(layer) else float("nan")})
     untwisted = table[table["theta_nominal"] == 0][["N", "mu_m", "T_M_over_T0"]].to_dict("records")
     frictionless = table[table["mu_m"] == 0][["N", "theta_turns", "T_M_over_T0"]].to_dict("records")
     summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "rate_checks": rate_checks,
-               "ramp_checks": ramp_checks, "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
+               "ramp_checks": ramp_checks, "n_trend": n_trend, "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
                "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | "
@@ -112,6 +125,10 @@ def main():
         lines.append(f"| {name} | {f['n_twisted']} | {f['H_max']:.2f} | {f['ln_max']:.2f} | {f['alpha']:.3f} | "
                      f"{f['alpha_stderr']:.3f} | {f['alpha_over_paper']:.0%} | {f['rms_residual_eq2']:.2f} | "
                      f"{f['rms_residual_eq6b']:.2f} | {extra} |")
+    lines += ["", "| N (grips, mu_m = 0.5) | twisted runs | alpha | +- | alpha / 0.85 | mu of eq. 5 (sliding half) / mu_m | "
+              "contact forces / own confinement, 0.7 < r/R < 0.85 |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {c['N']} | {c['n_twisted']} | {c['alpha']:.3f} | {c['alpha_stderr']:.3f} | {c['alpha_over_paper']:.0%} | "
+              f"{c['mu_eq5_sliding_over_mu_m']:.2f} | {c['confinement_0.7_0.85']:.2f} |" for c in sorted(n_trend, key=lambda c: c["N"])]
     lines += ["", "| quasi-static check | H | ln at rate 0.02 | ln at half the rate | change |", "|---|---|---|---|---|"]
     for c in rate_checks:
         lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['H']:.2f} | "
