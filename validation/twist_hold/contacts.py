@@ -43,14 +43,18 @@ BINS = [0.0, 0.5, 0.7, 0.85, 1.2]
 
 
 def _local(lmp, compute: str, columns: int) -> np.ndarray:
-    from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_TYPE_VECTOR
+    from yarnmd.engine import lammps_module
+
+    lammps = lammps_module()
+    LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_TYPE_VECTOR = (lammps.LMP_STYLE_LOCAL, lammps.LMP_TYPE_ARRAY,
+                                                         lammps.LMP_TYPE_VECTOR)
 
     kind = LMP_TYPE_ARRAY if columns > 1 else LMP_TYPE_VECTOR
     return np.array(lmp.numpy.extract_compute(compute, LMP_STYLE_LOCAL, kind))
 
 
 def fibre_contacts(run: Path, restart: str) -> pd.DataFrame:
-    from lammps import lammps
+    from yarnmd.engine import new_lammps
 
     result = json.loads((run / "result.json").read_text())
     if "separate" not in result["stages"]:  # a run still going: its twisted yarn only
@@ -60,7 +64,7 @@ def fibre_contacts(run: Path, restart: str) -> pd.DataFrame:
     here = os.getcwd()
     os.chdir(run)  # LAMMPS reads settings.lmp and the restart by names relative to the run folder
     try:
-        lmp = lammps(cmdargs=["-log", "none", "-screen", "none"])
+        lmp = new_lammps()  # with the MPI library the wheel needs loaded first
         lmp.command(f"read_restart {restart}")
         lmp.file("settings.lmp")
         lmp.commands_string("compute contact_force all pair/local fx fy fz\ncompute contact_pair all property/local patom1 patom2\n"
