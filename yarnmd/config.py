@@ -233,7 +233,8 @@ class Protocol(_Section):
                                         "damping ratio of the slowest transverse mode of a fibre under t_0", "",
                                         _positive)
     separation_slip: float = _param(0.05, "displacement mode: a fibre has slipped out when it moved this fraction of "
-                                    "L relative to the other brush; the run ends when half the fibres have", "",
+                                    "L relative to the other brush; the run ends when half the fibres have (force "
+                                    "mode with separation_criterion 'pull_out': when the median fibre has)", "",
                                     _between(0.0, 1.0))
     max_tension_ratio: float = _param(1000.0, "force mode: give up when t / t_0 exceeds this", "", _positive)
     twist_control: str | None = _param(None, "'forces' (unset): orthoradial end forces s twist the yarn (the paper's "
