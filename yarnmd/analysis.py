@@ -38,7 +38,7 @@ from . import model
 from .build import config_hash
 from .config import Config, read_toml
 from .files import read_text, run_file
-from .measure import measure_twist, peak_tension
+from .measure import measure_twist, peak_tension, slips_from_displacements
 
 #: The paper's collapse coefficient for its simulations, ln(T_M/T_0) = 0.75 H with
 #: mu = 1.13 mu_m, written as alpha in ln(T_M/T_0) = alpha mu_m theta^2 R / L.
@@ -221,8 +221,7 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
         # is where half of them slide; eq. 5 holds on a sliding fibre, whose friction is
         # fully mobilised, so its mu is the median over the half that slid most.
         dz = np.bincount(fibre, at_peak_positions[:, 2] - positions[:, 2], minlength=n) / np.bincount(fibre)
-        a_fibres = fibre_brush == 0
-        slip = np.where(a_fibres, -(dz - dz[~a_fibres].mean()), dz - dz[a_fibres].mean()) / L
+        slip = slips_from_displacements(dz, fibre_brush) / L
         exps["slip"] = slip[exps["fibre"].to_numpy()]
         sliding = exps[exps["slip"] >= exps["slip"].median()]["mu_eq5"]
         row["mu_eq5_sliding"] = float(np.nanmedian(sliding)) if sliding.notna().any() else float("nan")

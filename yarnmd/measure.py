@@ -100,6 +100,14 @@ def measure_twist(positions: np.ndarray, fibre: np.ndarray, fibre_diameter: floa
 PEAK_WINDOW_CHUNKS = 4
 
 
+def slips_from_displacements(fibre_dz: np.ndarray, brush: np.ndarray) -> np.ndarray:
+    """Each fibre's slip from its mean axial displacement ``fibre_dz`` (per fibre): along its
+    pulling direction (brush 0, A, is pulled down; brush 1, B, up) and relative to the mean
+    of the other brush, so a common drift or stretch of the whole yarn cancels."""
+    in_a = brush == 0
+    return np.where(in_a, -(fibre_dz - fibre_dz[~in_a].mean()), fibre_dz - fibre_dz[in_a].mean())
+
+
 def peak_tension(tension) -> float:
     """T_M from the per-chunk tensions T of a displacement-mode run: the largest running
     mean over PEAK_WINDOW_CHUNKS chunks (the largest value when the run is shorter)."""

@@ -47,7 +47,7 @@ from . import model
 from .errors import YarnmdError
 from .geometry import chain_lengths
 from .lammps_input import friction_command
-from .measure import PEAK_WINDOW_CHUNKS, measure_twist, peak_tension
+from .measure import PEAK_WINDOW_CHUNKS, measure_twist, peak_tension, slips_from_displacements
 from .twist_hold import orthoradial_fixes, shear_coefficient, twist_hold
 
 
@@ -303,11 +303,8 @@ def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Slip of each fibre (m): centre-of-mass displacement along its pulling direction,
     relative to the other brush (brush A is pulled down, brush B up)."""
     g = sim.geometry
-    dz = z - z0
-    per_fibre = np.bincount(g.fibre, weights=dz, minlength=g.n_fibres) / sim.beads_per_fibre
-    mean_a = per_fibre[g.brush == 0].mean()
-    mean_b = per_fibre[g.brush == 1].mean()
-    return np.where(g.brush == 0, -(per_fibre - mean_b), per_fibre - mean_a)
+    per_fibre = np.bincount(g.fibre, weights=z - z0, minlength=g.n_fibres) / sim.beads_per_fibre
+    return slips_from_displacements(per_fibre, g.brush)
 
 
 #: 'probe' schedule: a restart snapshot of the probe every this much in ln t.

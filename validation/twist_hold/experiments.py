@@ -30,7 +30,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from yarnmd.files import read_text, run_file
+from yarnmd.analysis import read_positions
+from yarnmd.files import run_file
+from yarnmd.measure import slips_from_displacements
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "runs"
@@ -209,29 +211,20 @@ def run(names: list[str], jobs: int) -> None:
             print(line, flush=True)
 
 
-def _frame(path: Path, name: str) -> pd.DataFrame:
-    """The last frame of a dump (or its committed .gz), sorted by atom id."""
-    lines = read_text(run_file(path, name)).splitlines()
-    head = max(i for i, line in enumerate(lines) if line.startswith("ITEM: ATOMS"))
-    rows = np.array([line.split() for line in lines[head + 1:]], dtype=float)
-    frame = pd.DataFrame(rows, columns=lines[head].split()[2:])
-    return frame.sort_values("id").reset_index(drop=True)
-
-
 def slip_by_radius(path: Path) -> dict:
-    """Which fibres slid: each fibre's axial displacement from the end of the twist to the
-    end of the separation, |dz| / L, against its mean distance from the axis after the
-    twist. The paper's model (eq. 6a) confines a fibre by its own curvature, r theta^2 / L^2:
-    the fibres near the axis hold least and slide first (negative correlation)."""
-    a, b = _frame(path, "twist_end.lammpstrj"), _frame(path, "separate_end.lammpstrj")
-    a["r"] = np.hypot(a.xu - a.xu.mean(), a.yu - a.yu.mean())
-    a["dz"] = b.zu - a.zu
-    fibres = a.groupby("mol").agg(r=("r", "mean"), dz=("dz", "mean"), brush=("type", "first"))
-    # along each fibre's pull (brush A, type 1, down), relative to the other brush's mean
-    in_a = fibres.brush == 1
-    fibres["slip"] = np.where(in_a, -(fibres.dz - fibres.dz[~in_a].mean()), fibres.dz - fibres.dz[in_a].mean())
-    fibres = fibres.sort_values("r")
-    length = a.zu.max() - a.zu.min()
+    """Which fibres slid: each fibre's slip from the end of the twist to the end of the
+    separation (along its pull, relative to the other brush, as the separation measures
+    it), against its mean distance from the axis after the twist. The paper's model
+    (eq. 6a) confines a fibre by its own curvature, r theta^2 / L^2: the fibres near the
+    axis hold least and slide first (negative correlation)."""
+    x0, fibre, brush = read_positions(run_file(path, "twist_end.lammpstrj"))
+    x1, _, _ = read_positions(run_file(path, "separate_end.lammpstrj"))
+    counts = np.bincount(fibre)
+    r = np.bincount(fibre, np.hypot(*(x0[:, :2] - x0[:, :2].mean(axis=0)).T)) / counts
+    dz = np.bincount(fibre, x1[:, 2] - x0[:, 2]) / counts
+    fibre_brush = np.array([brush[fibre == k][0] for k in range(len(counts))])
+    fibres = pd.DataFrame({"r": r, "slip": slips_from_displacements(dz, fibre_brush)}).sort_values("r")
+    length = np.ptp(x0[:, 2])
     half = len(fibres) // 2
     return {"slip_r_correlation": float(np.corrcoef(fibres.r, fibres.slip)[0, 1]),
             "slip_inner_half": float(fibres.slip.iloc[:half].median() / length),
