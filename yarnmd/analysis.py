@@ -289,22 +289,29 @@ def _numerics_used(raw_config: dict) -> dict:
     return {key: raw_config.get(section, {}).get(key, legacy) for (section, key), legacy in _BEFORE_THE_FIELD.items()}
 
 
+def slope_through_origin(x, y) -> tuple[float, float, int]:
+    """(slope, standard error, n) of y = slope x by least squares through the origin; the error
+    from the residuals with n - 1 degrees of freedom (NaN below two points)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    n = len(x)
+    sxx = float(np.sum(x * x))
+    if n == 0 or sxx == 0:
+        return float("nan"), float("nan"), n
+    slope = float(np.sum(x * y) / sxx)
+    stderr = math.sqrt(float(np.sum((y - slope * x) ** 2)) / (n - 1) / sxx) if n >= 2 else float("nan")
+    return slope, stderr, n
+
+
 def fit_twist_law(table: pd.DataFrame) -> TwistLawFit:
     """Fit alpha over the runs of ``table`` (columns mu_m, theta, R, L, ln_T_M_over_T0, eq2_ln, eq6b_ln)."""
     x = (table["mu_m"] * table["theta"] ** 2 * table["R"] / table["L"]).to_numpy(float)
     y = table["ln_T_M_over_T0"].to_numpy(float)
     n = len(x)
-    sxx = float(np.sum(x * x))
-    twisted = int(np.sum(x > TWISTED))
+    tw = x > TWISTED
     # untwisted runs constrain nothing: without a twisted run there is no alpha. They add
     # nothing to a slope through the origin either, but would shrink its standard error
-    # (more degrees of freedom for the same residuals): alpha's error counts twisted runs only.
-    alpha = float(np.sum(x * y) / sxx) if twisted else float("nan")
-    if twisted >= 2:
-        tw = x > TWISTED
-        stderr = math.sqrt(float(np.sum((y[tw] - alpha * x[tw]) ** 2)) / (twisted - 1) / sxx)
-    else:
-        stderr = float("nan")
+    # (more degrees of freedom for the same residuals): alpha and its error are the twisted runs'.
+    alpha, stderr, twisted = slope_through_origin(x[tw], y[tw])
     rms = lambda r: float(np.sqrt(np.mean(np.square(r)))) if n else float("nan")  # noqa: E731
     return TwistLawFit(alpha=alpha, stderr=stderr, n_runs=n, n_twisted=twisted,
                        rms_eq2=rms(y - table["eq2_ln"].to_numpy(float)),

@@ -254,12 +254,84 @@ def run_analyze(args) -> int:
     return 0 if a.rows else 1
 
 
+def add_experiment(sub) -> None:
+    p = sub.add_parser("experiment", help="measured traction tests: T_M, T_r, T_0 and the fits of figs. 1d-2c from "
+                                          "tester exports listed in a manifest")
+    p.add_argument("manifest", metavar="TESTS.toml", help="the manifest: [defaults] and [[series]] with their tests")
+    p.add_argument("-o", "--output", metavar="OUT", default="experiments",
+                   help="folder for results.csv, fits.json, figures and report.md (default: experiments)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object per test (JSON Lines), null for a missing value; stdout carries "
+                        "nothing else (the summary goes to stderr)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--simulations", action="append", default=[], metavar="DIR",
+                   help="a folder written by yarnmd analyze, whose runs join fig. 2(c) as filled symbols "
+                        "(repeatable)")
+    p.add_argument("--simulate", metavar="TEST",
+                   help="also write OUT/simulate_<TEST>.toml: a yarnmd config of the same test (twisted by the "
+                        "clamps, pulled at constant grip speed), for yarnmd run")
+    p.add_argument("--match", choices=["friction", "hercules"], default="friction",
+                   help="with --simulate: keep mu_m (default) or keep H, scaling mu_m by (mu/mu_m) / 1.13")
+    p.set_defaults(func=run_experiment)
+
+
+def run_experiment(args) -> int:
+    from .experiments import Experiments
+    from .files import json_line
+    from .report import experiment_summary_lines
+
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"experiment: -o {str(out)!r} is a file; -o names a folder for results.csv, fits.json, "
+                         "figures and report.md")
+    e = Experiments(args.manifest).compute()
+    report = e.write(out, figures=not args.no_figures, simulations=args.simulations)
+    if args.json:
+        for record in e.json_records():
+            print(json_line(record))
+    else:
+        cols = ["twist_turns", "L_over_R", "T_M", "T_M_error", "T_r", "failure_mode", "T0", "ln_T_M_over_T0",
+                "H_paper"]
+        print(e.table.set_index(["series", "test"])[cols].to_string(float_format=lambda v: f"{v:.4g}"))
+    for line in experiment_summary_lines(e):
+        print(line, file=sys.stderr if args.json else sys.stdout)
+    if args.simulate:
+        from .config import load_config
+        from .files import atomic_write_text
+
+        overrides = e.simulation_overrides(args.simulate, match=args.match)
+        name = args.simulate.replace("/", "_")
+        path = out / f"simulate_{name}.toml"
+        atomic_write_text(path, f"# The test {args.simulate!r} of {args.manifest} in yarnmd (match = "
+                                f"{args.match}): {' '.join(overrides)}\n" + load_config(overrides=overrides).to_toml())
+        print(f"wrote {path}: run it with yarnmd run {path}", file=sys.stderr if args.json else sys.stdout)
+    if not args.json:
+        print(f"wrote {report} and results.csv in {out}/")
+    return 0
+
+
+def add_curve(sub) -> None:
+    p = sub.add_parser("curve", help="write a displacement-mode run's force-displacement curve as a tensile tester "
+                                     "exports it, with a manifest for yarnmd experiment")
+    p.add_argument("run", metavar="DIR", help="a finished run folder (protocol.separation = 'displacement')")
+    p.add_argument("-o", "--output", metavar="FILE", help="the CSV to write (default: DIR/traction_curve.csv)")
+    p.set_defaults(func=run_curve)
+
+
+def run_curve(args) -> int:
+    from .experiments import export_run_curve
+
+    curve, manifest = export_run_curve(args.run, args.output)
+    print(f"wrote {curve} and {manifest}: yarnmd experiment {manifest}")
+    return 0
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="yarnmd", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"yarnmd {__version__}")
     parser.add_argument("--traceback", action="store_true", help="show the full traceback on errors")
-    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build,run,analyze,calibrate}")
-    for add in (add_config, add_build, add_run, add_analyze, add_calibrate):
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build,run,analyze,experiment,curve,calibrate}")
+    for add in (add_config, add_build, add_run, add_analyze, add_experiment, add_curve, add_calibrate):
         add(sub)
     return parser
 

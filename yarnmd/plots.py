@@ -212,3 +212,137 @@ def analysis_figures(analysis, out: Path) -> list[Path]:
     if exps:
         made += save(plot_tension_exponents(pd.concat(exps, ignore_index=True)), out / "eq5_tension_exponents")[:1]
     return made
+
+
+# ---------------------------------------------------------------------------------------
+# measured traction tests (yarnmd.experiments): open symbols, one marker per series
+
+def _series(table):
+    markers = "vDs^o<>ph*"
+    for i, (name, rows) in enumerate(table.groupby("series", sort=False)):
+        yield name, rows, markers[i % len(markers)], f"C{i % 10}"
+
+
+def plot_traction_curves(experiments, series: str, ax=None):
+    """Force against displacement for the tests of one series, T_M (o) and T_r (x) marked (fig. 1d)."""
+    ax = _axes(ax)
+    rows = experiments.table[experiments.table["series"] == series].sort_values("twist_turns")
+    for k, (_, r) in enumerate(rows.iterrows()):
+        c = experiments.curves[(r["series"], r["test"])]
+        x = (c.displacement - c.displacement[0]) * 1e3
+        line, = ax.plot(x, c.force, lw=0.6, label=f"{r['twist_turns']:g} turns")
+        ax.plot(r["displacement_at_peak"] * 1e3, r["T_M"], "o", ms=3, mfc="none", color=line.get_color())
+        if np.isfinite(r["T_r"]):
+            ax.plot(r["displacement_at_rupture"] * 1e3, r["T_r"], "x", ms=4, color=line.get_color())
+    ax.set_xlabel("displacement (mm)")
+    ax.set_ylabel("traction force (N)")
+    ax.set_title(f"{series}: o $T_M$, x $T_r$", fontsize=7)
+    _legend(ax)
+    return ax
+
+
+def plot_measured_peak_against_twist(table, ax=None):
+    """T_M against the twist in turns per series, T_r of the broken tests dashed (fig. 1e)."""
+    ax = _axes(ax)
+    for name, rows, m, colour in _series(table):
+        rows = rows.sort_values("twist_turns")
+        ax.errorbar(rows["twist_turns"], rows["T_M"], yerr=rows["T_M_error"], fmt=m + ":", ms=3.5, mfc="none",
+                    color=colour, lw=0.8, label=name)
+        broken = rows["T_r"].dropna()
+        if len(broken):
+            ax.axhline(float(broken.median()), ls="--", lw=0.8, color=colour)
+    ax.set_yscale("log")
+    ax.set_xlabel("twist $\\theta/2\\pi$ (turns)")
+    ax.set_ylabel("$T_M$ (N); dashed: $T_r$")
+    _legend(ax)
+    return ax
+
+
+def _fit_lines(ax, fits, law, x_max, colours):
+    for f in fits:
+        if f.law == law and f.series in colours and np.isfinite(f.slope):
+            xs = np.array([0.0, x_max])
+            ax.plot(xs, f.slope * xs, "-", lw=0.8, color=colours[f.series])
+
+
+def plot_measured_against_gamma_squared(experiments, ax=None):
+    """ln(T_M/T_0) against gamma^2, with each series' fit through the origin (fig. 2a)."""
+    ax = _axes(ax)
+    table = experiments.table
+    colours = {}
+    for name, rows, m, colour in _series(table[table["T0"].notna()]):
+        colours[name] = colour
+        fit = rows[rows["in_fit"] | (rows["twist_turns"] == 0)]
+        ax.plot(fit["gamma"] ** 2, fit["ln_T_M_over_T0"], m, ms=3.5, mfc="none", color=colour, label=name)
+        out = rows[rows["capped_by_rupture"]]
+        ax.plot(out["gamma"] ** 2, out["ln_T_M_over_T0"], "x", ms=4, color=colour)
+    _fit_lines(ax, experiments.fits, "fig2a", float((table["gamma"] ** 2).max()) * 1.05, colours)
+    ax.set_xlabel("$\\gamma^2 = (R\\theta/L)^2$; x: broken at the peak, not fitted")
+    ax.set_ylabel("$\\ln(T_M/T_0)$")
+    _legend(ax)
+    return ax
+
+
+def plot_measured_against_length(experiments, ax=None):
+    """ln(T_M/T_0)/gamma^2 against L/R, with each series' fit through the origin (fig. 2b)."""
+    ax = _axes(ax)
+    table = experiments.table
+    colours = {}
+    twisted = table[table["in_fit"]]
+    for name, rows, m, colour in _series(twisted):
+        colours[name] = colour
+        ax.plot(rows["L_over_R"], rows["ln_T_M_over_T0"] / rows["gamma"] ** 2, m, ms=3.5, mfc="none",
+                color=colour, label=name)
+    _fit_lines(ax, experiments.fits, "fig2b", float(twisted["L_over_R"].max()) * 1.05 if len(twisted) else 1.0,
+               colours)
+    ax.set_xlabel("$L/R$")
+    ax.set_ylabel("$\\ln(T_M/T_0)/\\gamma^2$")
+    _legend(ax)
+    return ax
+
+
+def plot_measured_collapse(experiments, simulations=None, ax=None):
+    """ln(T_M/T_0) against H: the tests open, each series at its own mu/mu_m; yarnmd runs
+    filled (``yarnmd analyze`` results, mu = 1.13 mu_m); eq. 2 dashed, eq. 6b plain (fig. 2c)."""
+    ax = _axes(ax, size=(4.2, 3.0))
+    table = experiments.table
+    h_max = 1.0
+    for name, rows, m, colour in _series(table[table["mu_m"].notna() & table["T0"].notna()]):
+        ratio, source = experiments.mu_over_mu_m(name)
+        H = ratio * rows["mu_m"] * rows["theta"] ** 2 * rows["R"] / rows["L"]
+        fit = rows["in_fit"] | (rows["twist_turns"] == 0)
+        ax.plot(H[fit], rows["ln_T_M_over_T0"][fit], m, ms=3.5, mfc="none", color=colour,
+                label=f"{name}: $\\mu$ = {ratio:.2f} $\\mu_m$ ({source})")
+        ax.plot(H[~fit], rows["ln_T_M_over_T0"][~fit], "x", ms=4, color=colour)
+        h_max = max(h_max, float(H.max()))
+    if simulations is not None and len(simulations):
+        for k, ((mu, n), rows) in enumerate(simulations.groupby(["mu_m", "N"])):
+            ax.plot(rows["H"], rows["ln_T_M_over_T0"], "o^svDp*h<>"[k % 10], ms=3.5, color=f"C{(k + 5) % 10}",
+                    mec="k", mew=0.3,
+                    label=f"yarnmd: $\\mu_m$ = {mu:g}, N = {n} ($\\mu$ = 1.13 $\\mu_m$)")
+            h_max = max(h_max, float(rows["H"].max()))
+    h = np.linspace(0, h_max * 1.05, 200)
+    ax.plot(h, np.log(model.amplification_eq2(h)), "k--", lw=1, label="eq. 2: 0.75 $\\mathcal{H}$")
+    ax.plot(h, np.log(model.amplification_continuous(h)), "k-", lw=1, label="eq. 6b")
+    ax.set_xlabel("$\\mathcal{H} = \\mu\\theta^2 R/L$; x: broken at the peak")
+    ax.set_ylabel("$\\ln(T_M/T_0)$")
+    _legend(ax)
+    return ax
+
+
+def experiment_figures(experiments, out: Path, simulations=None) -> list[Path]:
+    """Figs. 1(d) (one per series), 1(e), 2(a), 2(b) and 2(c) of measured tests into ``out``."""
+    import re
+
+    made = []
+    for name in experiments.table["series"].unique():
+        slug = re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_")
+        made += save(plot_traction_curves(experiments, name), out / f"fig1d_{slug}")[:1]
+    made += save(plot_measured_peak_against_twist(experiments.table), out / "fig1e_peak_vs_twist")[:1]
+    laws = {f.law for f in experiments.fits}
+    if "fig2a" in laws:
+        made += save(plot_measured_against_gamma_squared(experiments), out / "fig2a_ln_vs_gamma2")[:1]
+    if "fig2b" in laws:
+        made += save(plot_measured_against_length(experiments), out / "fig2b_g_vs_L_over_R")[:1]
+    made += save(plot_measured_collapse(experiments, simulations), out / "fig2c_collapse")[:1]
+    return made

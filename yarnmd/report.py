@@ -70,3 +70,66 @@ def write_report(analysis, out: Path, figures: list[Path]) -> Path:
     path = out / "report.md"
     atomic_write_text(path, "\n".join(parts))
     return path
+
+
+# ---------------------------------------------------------------------------------------
+# measured traction tests (yarnmd.experiments)
+
+EXPERIMENT_COLUMNS = [("series", "series", "{}"), ("test", "test", "{}"), ("twist_turns", "turns", "{:g}"),
+                      ("L_over_R", "L/R", "{:.3g}"), ("gamma", "gamma", "{:.3g}"), ("T_M", "T_M (N)", "{:.4g}"),
+                      ("T_M_error", "+-", "{:.2g}"), ("T_r", "T_r (N)", "{:.4g}"), ("failure_mode", "failure", "{}"),
+                      ("T0", "T_0 (N)", "{:.4g}"), ("ln_T_M_over_T0", "ln(T_M/T_0)", "{:.3f}"),
+                      ("H_paper", "H (0.63 mu_m)", "{:.3g}"), ("in_fit", "fitted", "{}")]
+
+LAWS = {"fig2a": "fig. 2(a): ln(T_M/T_0) = g gamma^2, g = 0.75 mu L/R",
+        "fig2b": "fig. 2(b): ln(T_M/T_0)/gamma^2 = h L/R, h = 0.75 mu",
+        "mu": "fig. 2(c): ln(T_M/T_0) = 0.75 (mu/mu_m) mu_m theta^2 R/L"}
+
+
+def experiment_summary_lines(experiments) -> list[str]:
+    """The lines ``yarnmd experiment`` prints and its report opens with."""
+    from .experiments import PAPER_MU_OVER_MU_M_LABORATORY
+
+    t = experiments.table
+    lines = [f"{len(t)} tests in {t['series'].nunique()} series; {int(t['in_fit'].sum())} twisted tests that "
+             f"failed by sliding are fitted, {int(t['capped_by_rupture'].sum())} broke at their peak (left out)"]
+    for name, rows in t.groupby("series", sort=False):
+        lines.append(f"{name}: T_0 = {rows['T0'].iloc[0]:.4g} N ({rows['T0_source'].iloc[0]})")
+    fit = experiments.fit
+    if fit is not None:
+        lines.append(f"mu/mu_m = {fit.slope:.3f} +- {fit.stderr:.3f} from {fit.n} tests"
+                     f"{' over all series' if fit.series == 'all' else ''} (the paper's laboratory yarns: "
+                     f"{PAPER_MU_OVER_MU_M_LABORATORY}; its simulations: 1.13)")
+    else:
+        lines.append("mu/mu_m: no fit (no series with friction given and two twisted tests)")
+    return lines
+
+
+def write_experiment_report(experiments, out: Path, figures: list[Path]) -> Path:
+    t = experiments.table
+    cols = [c for c in EXPERIMENT_COLUMNS if c[0] in t.columns]
+    rows = ["| " + " | ".join(c[1] for c in cols) + " |", "|" + "---|" * len(cols)]
+    for _, r in t.iterrows():
+        rows.append("| " + " | ".join("" if isinstance(r[k], float) and r[k] != r[k] else fmt.format(r[k])
+                                      for k, _, fmt in cols) + " |")
+    fits = ["| law | series | slope | +- | tests | mu/mu_m | +- |", "|---|---|---|---|---|---|---|"]
+    for f in experiments.fits:
+        fits.append(f"| {f.law} | {f.series} | {f.slope:.4g} | {f.stderr:.2g} | {f.n} | "
+                    f"{f.mu_over_mu_m:.3f} | {f.mu_over_mu_m_stderr:.3f} |")
+    smoothing = sorted(set(t["smoothing"]))
+    parts = ["# yarnmd experiment report", "", f"Manifest: `{experiments.manifest}`", ""]
+    parts += [f"- {line}" for line in experiment_summary_lines(experiments)] + [""]
+    parts += ["## Tests", "", "\n".join(rows), "",
+              f"T_M: the vertex of a parabola fitted to the raw points where the force's running mean over "
+              f"{', '.join(map(str, smoothing))} samples is within 2 % of its maximum, +- its standard error "
+              "(peak = \"running_mean\": the largest running mean). T_r: the force just before the first fall of "
+              "the running mean by more than rupture_drop T_M; a test that broke while at its peak has T_M = T_r "
+              "and is not fitted. H (0.63 mu_m) uses the paper's laboratory mu.", "",
+              "## Fits", "", "Through the origin, over the fitted tests, with standard errors.", "",
+              *[f"- {v}" for v in LAWS.values()], "", "\n".join(fits), ""]
+    if figures:
+        parts += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures] + [""]
+        parts += ["Each figure is also saved as PDF beside its PNG.", ""]
+    path = out / "report.md"
+    atomic_write_text(path, "\n".join(parts))
+    return path

@@ -1,0 +1,621 @@
+"""``yarnmd experiment``: measured traction tests beside the simulations (the paper's figs. 1d-2c).
+
+No LAMMPS here. A manifest (TOML) lists the tests; each is one tester export read by
+:func:`yarnmd.curves.read_curve`. From each curve:
+
+- **T_M**, the peak: the force is smoothed by a centred running mean over ``smoothing``
+  samples only to find where the peak is; T_M is then the vertex of a parabola fitted by
+  least squares to the raw points where that running mean lies within 2 % of its maximum
+  (or 3 noise errors, if wider), and its error is the vertex's standard error from the
+  fit. ``peak = "running_mean"`` takes the largest running mean instead (as ``yarnmd
+  analyze`` does on a simulated curve; its error sigma / sqrt(smoothing) leaves out the
+  upward bias of the largest of many noisy means).
+- **T_r**, a rupture (the paper's point C): the first fall of the running mean by more
+  than ``rupture_drop`` T_M within ``smoothing`` samples, far faster than the slow decay of
+  a sliding yarn. T_r is the force just before the fall (a straight line fitted to the
+  ``smoothing`` raw points before it); the failure mode is then "breaking", else
+  "sliding". When the yarn broke while the force was still at its peak, T_M is T_r
+  (``capped_by_rupture``): such a T_M is a rupture force, not a friction peak, and stays
+  out of the fits.
+- **T_0** per series, the traction force at vanishing twist, as the paper defines it: the
+  mean T_M of the series' zero-twist tests, or the manifest's ``T0_N``; without either,
+  the intercept of ln T_M against theta^2 R / L over the series' tests, and the table says
+  so in ``T0_source``.
+
+The fits are through the origin, over the twisted tests that failed by sliding, with
+standard errors (:func:`yarnmd.analysis.slope_through_origin`):
+
+- fig. 2(a): ln(T_M/T_0) = g gamma^2 per series at one L/R, so g = 0.75 mu L / R;
+- fig. 2(b): ln(T_M/T_0) / gamma^2 = h L/R per series at one twist, so h = 0.75 mu;
+- fig. 2(c): ln(T_M/T_0) = 0.75 (mu/mu_m) mu_m theta^2 R / L, per series with mu_m known
+  and over all of them; the paper found mu/mu_m = 0.63 for its laboratory yarns.
+
+    e = Experiments("tests.toml").compute()
+    e.table          # pandas DataFrame, one row per test
+    e.fit            # the mu/mu_m fit over all series
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import model
+from .curves import Curve, CurveError, read_curve
+from .errors import YarnmdError
+
+#: mu = 0.63 mu_m for the paper's laboratory yarns (after eq. 2).
+PAPER_MU_OVER_MU_M_LABORATORY = 0.63
+#: The parabola is fitted where the running mean is within this fraction of its maximum.
+PEAK_CAP = 0.02
+
+#: Every field a manifest may set: (type, default, what). Series and defaults may set any
+#: but ``file``; a test's own value wins over its series', a series' over the defaults'.
+FIELDS = {
+    "file": (str, None, "the tester's export, relative to the manifest"),
+    "name": (str, None, "a name (a test's default: its file name without folder and suffix)"),
+    "fibre": (str, "", "the fibre, for the labels (cotton, flax, ...)"),
+    "n_fibres": (int, None, "N, the number of fibres (strings) in the yarn, both brushes"),
+    "fibre_diameter_mm": (float, None, "d, the fibre diameter in mm (for the packing fraction of a simulation)"),
+    "radius_mm": (float, None, "R, the yarn radius in mm"),
+    "length_mm": (float, None, "L, the overlap length of the two brushes in mm"),
+    "twist_turns": (float, None, "theta / 2 pi, the twist in turns"),
+    "friction": (float, None, "mu_m, the fibre-fibre friction coefficient, if known"),
+    "speed_mm_per_min": (float, None, "the test speed in mm/min (the paper: 50)"),
+    "T0_N": (float, None, "T_0 in N, when it is known from elsewhere (else: the zero-twist tests, or the fit)"),
+    "displacement_column": ((str, int), None, "the displacement column: its name, or its position from 1"),
+    "force_column": ((str, int), None, "the force column: its name, or its position from 1"),
+    "displacement_unit": (str, None, "its unit (m, cm, mm, um, in), if the file does not say"),
+    "force_unit": (str, None, "its unit (N, kN, mN, cN, gf, kgf, lbf), if the file does not say"),
+    "smoothing": (int, 11, "samples in the running mean that finds the peak and the rupture"),
+    "rupture_drop": (float, 0.15, "a rupture is a fall of the force by this fraction of T_M within `smoothing` "
+                                  "samples"),
+    "peak": (str, "parabola", "'parabola' (the vertex of a fit to the cap) or 'running_mean' (its largest value)"),
+}
+REQUIRED = ["file", "n_fibres", "radius_mm", "length_mm", "twist_turns", "displacement_column", "force_column"]
+
+
+class ManifestError(YarnmdError, ValueError):
+    """A manifest that cannot be used; the message names the file, the test and the field."""
+
+    exit_status = 2
+
+
+# ---------------------------------------------------------------------------------------
+# the manifest
+
+@dataclass(frozen=True)
+class Test:
+    """One traction test as the manifest describes it (lengths in m, speed in m/s)."""
+
+    series: str
+    name: str
+    path: Path
+    values: dict  # every field of FIELDS, resolved
+
+    def __getattr__(self, key):
+        try:
+            return self.__dict__["values"][key]
+        except KeyError:
+            raise AttributeError(key) from None
+
+    @property
+    def radius(self) -> float:
+        return self.values["radius_mm"] * 1e-3
+
+    @property
+    def length(self) -> float:
+        return self.values["length_mm"] * 1e-3
+
+    @property
+    def twist_angle(self) -> float:
+        return 2 * math.pi * self.values["twist_turns"]
+
+
+def _check(where: str, key: str, value, manifest: str):
+    if key not in FIELDS:
+        raise ManifestError(f"{manifest}: {where}: unknown field {key!r}; known: {', '.join(FIELDS)}")
+    kind, _, what = FIELDS[key]
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    ok = (isinstance(value, kinds) and not isinstance(value, bool)) or (float in kinds and isinstance(value, int)
+                                                                         and not isinstance(value, bool))
+    if not ok:
+        names = " or ".join({str: "a string", int: "an integer", float: "a number"}[k] for k in kinds)
+        raise ManifestError(f"{manifest}: {where}: {key} = {value!r}: must be {names} ({what})")
+    if key in ("n_fibres", "smoothing") and value < 1 or key in ("fibre_diameter_mm", "radius_mm", "length_mm",
+                                                                  "speed_mm_per_min", "T0_N") and value <= 0:
+        raise ManifestError(f"{manifest}: {where}: {key} = {value!r}: must be > 0 ({what})")
+    if key in ("twist_turns", "friction") and value < 0:
+        raise ManifestError(f"{manifest}: {where}: {key} = {value!r}: must be >= 0 ({what})")
+    if key == "rupture_drop" and not 0 < value < 1:
+        raise ManifestError(f"{manifest}: {where}: {key} = {value!r}: must be between 0 and 1 ({what})")
+    if key == "peak" and value not in ("parabola", "running_mean"):
+        raise ManifestError(f"{manifest}: {where}: peak = {value!r}: must be 'parabola' or 'running_mean'")
+    return float(value) if kinds == (float,) else value
+
+
+def _table(where: str, raw, manifest: str, file_allowed: bool) -> dict:
+    if not isinstance(raw, dict):
+        raise ManifestError(f"{manifest}: {where}: must be a table of fields, not {raw!r}")
+    out = {}
+    for key, value in raw.items():
+        if key in ("tests", "series"):
+            continue
+        if key == "file" and not file_allowed:
+            raise ManifestError(f"{manifest}: {where}: 'file' belongs to a test ([[series.tests]]), not here")
+        out[key] = _check(where, key, value, manifest)
+    return out
+
+
+def read_manifest(path: str | Path) -> list[Test]:
+    """The tests of a manifest, every field resolved (defaults < series < test)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ManifestError(f"{path}: no such manifest") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ManifestError(f"{path}: not TOML: {exc}") from None
+    manifest = path.name
+    unknown = set(data) - {"defaults", "series"}
+    if unknown:
+        raise ManifestError(f"{manifest}: unknown top-level entry {sorted(unknown)[0]!r}; a manifest has "
+                            "[defaults] and [[series]] (each with its tests)")
+    defaults = {k: d for k, (_, d, _) in FIELDS.items()}
+    defaults.update(_table("[defaults]", data.get("defaults", {}), manifest, file_allowed=False))
+    series_list = data.get("series")
+    if not isinstance(series_list, list) or not series_list:
+        raise ManifestError(f"{manifest}: no [[series]]; each series lists its tests, e.g. "
+                            "tests = [{file = \"a.csv\", twist_turns = 0}]")
+    tests, names = [], set()
+    for k, raw in enumerate(series_list, start=1):
+        if not isinstance(raw, dict):
+            raise ManifestError(f"{manifest}: series {k}: must be a table, not {raw!r}")
+        sname = raw.get("name", f"series {k}")
+        if sname in names:
+            raise ManifestError(f"{manifest}: series {k}: the name {sname!r} is already used by another series")
+        names.add(sname)
+        shared = {**defaults, **_table(f"series {sname!r}", raw, manifest, file_allowed=False)}
+        raw_tests = raw.get("tests")
+        if not isinstance(raw_tests, list) or not raw_tests:
+            raise ManifestError(f"{manifest}: series {sname!r}: no tests; give tests = [{{file = ..., "
+                                "twist_turns = ...}}, ...]")
+        for j, rt in enumerate(raw_tests, start=1):
+            where = f"series {sname!r}, test {j}" + (f" ({rt['file']})" if isinstance(rt, dict) and
+                                                      isinstance(rt.get("file"), str) else "")
+            values = {**shared, **_table(where, rt, manifest, file_allowed=True)}
+            missing = [key for key in REQUIRED if values.get(key) is None]
+            if missing:
+                raise ManifestError(f"{manifest}: {where}: {missing[0]} is missing ({FIELDS[missing[0]][2]})")
+            values["name"] = rt.get("name", Path(values["file"]).stem)
+            tests.append(Test(series=sname, name=values["name"], path=path.parent / values["file"], values=values))
+    return tests
+
+
+# ---------------------------------------------------------------------------------------
+# one curve
+
+def running_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """Centred running mean over ``window`` samples, shape (n,); the window shrinks at the ends."""
+    v = np.asarray(values, float)
+    window = max(1, min(window, len(v)))
+    c = np.concatenate([[0.0], np.cumsum(v)])
+    i = np.arange(len(v))
+    lo = np.clip(i - (window - 1) // 2, 0, len(v))
+    hi = np.clip(i + window // 2 + 1, 0, len(v))
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def noise_level(force: np.ndarray) -> float:
+    """sigma of the noise on a sampled force, from the median absolute deviation of its
+    successive differences (a smooth curve's own change per sample is far smaller)."""
+    d = np.diff(np.asarray(force, float))
+    return float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(2.0))
+
+
+@dataclass(frozen=True)
+class Peak:
+    """What one curve gives (forces in N, displacements in m from the first row)."""
+
+    T_M: float
+    T_M_error: float
+    displacement_at_peak: float
+    T_r: float            # NaN without a rupture
+    T_r_error: float
+    displacement_at_rupture: float
+    failure_mode: str     # "sliding" or "breaking"
+    capped_by_rupture: bool
+    method: str           # "parabola", "running_mean" or "rupture"
+    noise: float
+
+
+def _line_end(x, f) -> tuple[float, float]:
+    """Value and standard error at x[-1] of a straight line fitted to (x, f)."""
+    if len(x) < 3:
+        return float(np.mean(f)), float("nan")
+    u = x - x[-1]
+    A = np.column_stack([np.ones_like(u), u])
+    coef, *_ = np.linalg.lstsq(A, f, rcond=None)
+    s2 = float(np.sum((f - A @ coef) ** 2)) / (len(x) - 2)
+    return float(coef[0]), math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0])
+
+
+def _parabola_vertex(x, f) -> tuple[float, float, float] | None:
+    """(vertex value, its standard error, vertex position) of a least-squares parabola
+    through (x, f), or None when it has no maximum inside the points."""
+    if len(x) < 7:
+        return None
+    x0, scale = float(np.mean(x)), float(np.ptp(x)) or 1.0
+    u = (x - x0) / scale
+    A = np.column_stack([np.ones_like(u), u, u * u])
+    coef, *_ = np.linalg.lstsq(A, f, rcond=None)
+    a, b, c = coef
+    if c >= 0:
+        return None
+    uv = -b / (2 * c)
+    if not u.min() <= uv <= u.max():
+        return None
+    s2 = float(np.sum((f - A @ coef) ** 2)) / (len(x) - 3)
+    cov = s2 * np.linalg.inv(A.T @ A)
+    g = np.array([1.0, -b / (2 * c), b * b / (4 * c * c)])
+    return float(a - b * b / (4 * c)), math.sqrt(float(g @ cov @ g)), x0 + uv * scale
+
+
+def find_peak(displacement, force, smoothing: int = 11, rupture_drop: float = 0.15,
+              peak: str = "parabola") -> Peak:
+    """T_M, T_r and the failure mode of one curve (see the module doc)."""
+    x = np.asarray(displacement, float) - float(displacement[0])
+    f = np.asarray(force, float)
+    w = max(1, int(smoothing))
+    sigma = noise_level(f)
+    smooth = running_mean(f, w)
+    # a rupture: the running mean falls by rupture_drop of the largest force within w samples
+    top = float(smooth.max())
+    fall = smooth[w:] - smooth[:-w] if len(f) > w else np.array([])
+    falls = np.flatnonzero(fall < -rupture_drop * top)
+    T_r = T_r_err = x_r = float("nan")
+    end = len(f)
+    if falls.size:
+        i = int(falls[0])
+        span = np.arange(i, min(i + 2 * w + 1, len(f) - 1))
+        j = int(span[np.argmin(f[span + 1] - f[span])])  # the force falls between samples j and j + 1
+        lo = max(0, j - w + 1)
+        T_r, T_r_err = _line_end(x[lo:j + 1], f[lo:j + 1])
+        x_r, end = float(x[j]), j + 1
+    s = smooth[:end]
+    k = int(np.argmax(s))
+    cap_depth = max(PEAK_CAP * s[k], 3 * sigma / math.sqrt(w))
+    lo = k
+    while lo > 0 and s[lo - 1] >= s[k] - cap_depth:
+        lo -= 1
+    hi = k
+    while hi < end - 1 and s[hi + 1] >= s[k] - cap_depth:
+        hi += 1
+    if falls.size and hi >= end - 1 - w // 2:
+        # the yarn broke while the force was still at its peak: T_M is the rupture force
+        return Peak(T_r, T_r_err, x_r, T_r, T_r_err, x_r, "breaking", True, "rupture", sigma)
+    vertex = _parabola_vertex(x[lo:hi + 1], f[lo:hi + 1]) if peak == "parabola" else None
+    if vertex is not None:
+        T_M, T_M_err, x_M, method = *vertex, "parabola"
+    else:
+        # the largest full-window running mean (as yarnmd.measure.peak_tension on a run's history)
+        full = np.convolve(f[:end], np.ones(w) / w, mode="valid") if end >= w else f[:end]
+        m = int(np.argmax(full))
+        T_M, T_M_err, x_M, method = float(full[m]), sigma / math.sqrt(w), float(x[min(m + w // 2, end - 1)]), \
+            "running_mean"
+    return Peak(T_M, T_M_err, x_M, T_r, T_r_err, x_r, "breaking" if falls.size else "sliding", False, method, sigma)
+
+
+# ---------------------------------------------------------------------------------------
+# the fits
+
+@dataclass(frozen=True)
+class LawFit:
+    """A slope through the origin: y = slope x over n tests, with its standard error."""
+
+    series: str
+    law: str       # "fig2a", "fig2b" or "mu"
+    slope: float
+    stderr: float
+    n: int
+    mu_over_mu_m: float = float("nan")        # what the slope says of mu / mu_m, where mu_m is known
+    mu_over_mu_m_stderr: float = float("nan")
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _fits(table: pd.DataFrame) -> list[LawFit]:
+    from .analysis import slope_through_origin
+
+    fits = []
+    used = table[table["in_fit"]]
+    for sname, rows in used.groupby("series", sort=False):
+        mu_m = rows["mu_m"].iloc[0]
+        # fig. 2(a): at the series' most common L/R, ln(T_M/T_0) against gamma^2
+        lr = rows["L_over_R"].round(6)
+        at = rows[lr == lr.mode().iloc[0]]
+        if at["twist_turns"].nunique() >= 2:
+            g, se, n = slope_through_origin(at["gamma"] ** 2, at["ln_T_M_over_T0"])
+            r_over_l = 1.0 / at["L_over_R"].iloc[0]
+            mu = g * r_over_l / model.EQ2_SLOPE
+            fits.append(LawFit(sname, "fig2a", g, se, n, mu / mu_m if mu_m else float("nan"),
+                               se * r_over_l / model.EQ2_SLOPE / mu_m if mu_m else float("nan")))
+        # fig. 2(b): at the series' most common twist, ln(T_M/T_0) / gamma^2 against L/R
+        tw = rows["twist_turns"].round(6)
+        at = rows[tw == tw.mode().iloc[0]]
+        if at["L_over_R"].round(6).nunique() >= 2:
+            h, se, n = slope_through_origin(at["L_over_R"], at["ln_T_M_over_T0"] / at["gamma"] ** 2)
+            fits.append(LawFit(sname, "fig2b", h, se, n, h / model.EQ2_SLOPE / mu_m if mu_m else float("nan"),
+                               se / model.EQ2_SLOPE / mu_m if mu_m else float("nan")))
+    known = used[used["mu_m"].notna() & (used["mu_m"] > 0)]
+    groups = list(known.groupby("series", sort=False))
+    if len(groups) > 1:
+        groups.append(("all", known))
+    for sname, rows in groups:
+        if len(rows) >= 2:
+            x = model.EQ2_SLOPE * rows["mu_m"] * rows["theta"] ** 2 * rows["R"] / rows["L"]
+            k, se, n = slope_through_origin(x, rows["ln_T_M_over_T0"])
+            fits.append(LawFit(sname, "mu", k, se, n, k, se))
+    return fits
+
+
+# ---------------------------------------------------------------------------------------
+# the set of tests
+
+@dataclass
+class Experiments:
+    """The analysis of a manifest's tests. ``compute()`` returns self; results after it."""
+
+    manifest: str | Path
+    tests: list = field(default_factory=list, init=False)
+    curves: dict = field(default_factory=dict, init=False)
+    _table: pd.DataFrame | None = field(default=None, init=False)
+    _fits: list = field(default_factory=list, init=False)
+
+    def compute(self) -> "Experiments":
+        self.tests = read_manifest(self.manifest)
+        errors, rows = [], []
+        for t in self.tests:
+            try:
+                curve = read_curve(t.path, t.displacement_column, t.force_column, t.displacement_unit, t.force_unit)
+            except CurveError as exc:
+                errors.append(str(exc))
+                continue
+            self.curves[(t.series, t.name)] = curve
+            rows.append(self._row(t, curve))
+        if errors:  # every bad file at once, one line each
+            raise CurveError("\n".join(errors))
+        table = pd.DataFrame(rows)
+        self._table = _with_reference_tension(table)
+        self._fits = _fits(self._table)
+        return self
+
+    @staticmethod
+    def _row(t: Test, curve: Curve) -> dict:
+        p = find_peak(curve.displacement, curve.force, t.smoothing, t.rupture_drop, t.peak)
+        R, L, theta = t.radius, t.length, t.twist_angle
+        mu_m = t.friction if t.friction is not None else float("nan")
+        return {"series": t.series, "test": t.name, "file": str(t.path), "fibre": t.fibre, "N": t.n_fibres,
+                "d": t.fibre_diameter_mm * 1e-3 if t.fibre_diameter_mm else float("nan"), "R": R, "L": L,
+                "L_over_R": L / R, "twist_turns": t.twist_turns, "theta": theta,
+                "gamma": model.twist_rate(theta, R, L), "mu_m": mu_m,
+                "speed": t.speed_mm_per_min * 1e-3 / 60 if t.speed_mm_per_min else float("nan"),
+                "T_M": p.T_M, "T_M_error": p.T_M_error, "displacement_at_peak": p.displacement_at_peak,
+                "T_r": p.T_r, "T_r_error": p.T_r_error, "displacement_at_rupture": p.displacement_at_rupture,
+                "failure_mode": p.failure_mode, "capped_by_rupture": p.capped_by_rupture, "peak_method": p.method,
+                "smoothing": t.smoothing, "noise": p.noise, "T0_given": t.T0_N or float("nan")}
+
+    def _need(self):
+        if self._table is None:
+            raise RuntimeError("Experiments.compute() has not been called")
+
+    @property
+    def table(self) -> pd.DataFrame:
+        """One row per test."""
+        self._need()
+        return self._table
+
+    @property
+    def fits(self) -> list[LawFit]:
+        """Every fit: fig. 2(a) and 2(b) per series, mu/mu_m per series and over all."""
+        self._need()
+        return self._fits
+
+    @property
+    def fit(self) -> LawFit | None:
+        """The mu/mu_m fit over all series with mu_m known (or the one series' fit)."""
+        mus = [f for f in self.fits if f.law == "mu"]
+        return next((f for f in mus if f.series == "all"), mus[0] if mus else None)
+
+    def mu_over_mu_m(self, series: str) -> tuple[float, str]:
+        """The mu/mu_m that places ``series`` on fig. 2(c), and where it comes from: the
+        series' own fit, else the fit over all, else the paper's 0.63."""
+        for name in (series, "all"):
+            f = next((f for f in self.fits if f.law == "mu" and f.series == name), None)
+            if f is not None and math.isfinite(f.slope):
+                return f.slope, "fitted" if name == series else "fitted over all series"
+        return PAPER_MU_OVER_MU_M_LABORATORY, "the paper's"
+
+    def json_records(self) -> list[dict]:
+        return self.table.to_dict(orient="records")
+
+    def write(self, out: str | Path, figures: bool = True, simulations=()) -> Path:
+        """results.csv, fits.json, figures and report.md into ``out``; returns the report path.
+        ``simulations``: folders written by ``yarnmd analyze`` (their results.csv) to set
+        beside the tests on fig. 2(c)."""
+        from .files import atomic_write_json, atomic_write_text
+        from .report import write_experiment_report
+
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / "results.csv", self.table.to_csv(index=False, float_format="%.6g"))
+        atomic_write_json(out / "fits.json", {"fits": [f.as_dict() for f in self.fits],
+                                              "paper_mu_over_mu_m": PAPER_MU_OVER_MU_M_LABORATORY})
+        made = []
+        if figures:
+            from . import plots
+
+            made = plots.experiment_figures(self, out, read_simulations(simulations))
+        return write_experiment_report(self, out, made)
+
+    def simulation_overrides(self, test: str, match: str = "friction") -> list[str]:
+        """yarnmd config overrides (``section.key=value``) for the same test in simulation."""
+        return simulation_overrides(self._find(test), self, match)
+
+    def _find(self, name: str) -> Test:
+        self._need()
+        hits = [t for t in self.tests if t.name == name or f"{t.series}/{t.name}" == name]
+        if not hits:
+            raise ManifestError(f"{Path(self.manifest).name}: no test {name!r}; its tests are "
+                                + ", ".join(repr(t.name) for t in self.tests))
+        if len(hits) > 1:
+            raise ManifestError(f"{Path(self.manifest).name}: {name!r} names {len(hits)} tests; write SERIES/NAME")
+        return hits[0]
+
+
+def _with_reference_tension(table: pd.DataFrame) -> pd.DataFrame:
+    """T_0, its source, ln(T_M/T_0) and H for every test (see the module doc)."""
+    table = table.copy()
+    table["T0"], table["T0_error"], table["T0_source"] = np.nan, np.nan, ""
+    for sname, rows in table.groupby("series", sort=False):
+        idx = rows.index
+        sliding = rows[~rows["capped_by_rupture"]]
+        zero = sliding[sliding["twist_turns"] == 0]
+        if rows["T0_given"].notna().any():
+            t0, err, src = float(rows["T0_given"].dropna().iloc[0]), 0.0, "given"
+        elif len(zero):
+            t0 = float(zero["T_M"].mean())
+            err = (float(zero["T_M"].std(ddof=1)) / math.sqrt(len(zero)) if len(zero) > 1
+                   else float(zero["T_M_error"].iloc[0]))
+            src = f"zero-twist test{'s' if len(zero) > 1 else ''} ({len(zero)})"
+        else:
+            x = (sliding["theta"] ** 2 * sliding["R"] / sliding["L"]).to_numpy(float)
+            y = np.log(sliding["T_M"].to_numpy(float))
+            if len(np.unique(np.round(x, 12))) >= 2:
+                A = np.column_stack([np.ones_like(x), x])
+                coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+                dof = max(len(x) - 2, 1)
+                s2 = float(np.sum((y - A @ coef) ** 2)) / dof
+                se = math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0]) if len(x) > 2 else float("nan")
+                t0, err, src = math.exp(coef[0]), math.exp(coef[0]) * se, "fitted: intercept of ln T_M against " \
+                                                                           "theta^2 R / L (no zero-twist test)"
+            else:
+                t0, err, src = float("nan"), float("nan"), "none: no zero-twist test, and too few twists to fit one"
+        table.loc[idx, "T0"], table.loc[idx, "T0_error"], table.loc[idx, "T0_source"] = t0, err, src
+    table["T_M_over_T0"] = table["T_M"] / table["T0"]
+    table["ln_T_M_over_T0"] = np.log(table["T_M_over_T0"])
+    table["ln_error"] = np.hypot(table["T_M_error"] / table["T_M"], table["T0_error"] / table["T0"])
+    table["in_fit"] = (~table["capped_by_rupture"]) & (table["twist_turns"] > 0) & table["T0"].notna()
+    mu = PAPER_MU_OVER_MU_M_LABORATORY * table["mu_m"]
+    table["H_paper"] = model.hercules_number(mu, table["theta"], table["R"], table["L"])
+    table["eq2_ln"] = model.EQ2_SLOPE * table["H_paper"]
+    return table
+
+
+# ---------------------------------------------------------------------------------------
+# simulations beside the tests
+
+def read_simulations(folders) -> pd.DataFrame | None:
+    """The results.csv tables of ``yarnmd analyze`` output folders, stacked (None if none)."""
+    tables = []
+    for folder in folders:
+        path = Path(folder) / "results.csv" if Path(folder).is_dir() else Path(folder)
+        if not path.exists():
+            raise ManifestError(f"{folder}: no results.csv; give a folder written by yarnmd analyze")
+        t = pd.read_csv(path)
+        missing = [c for c in ("H", "ln_T_M_over_T0", "mu_m", "N") if c not in t.columns]
+        if missing:
+            raise ManifestError(f"{path}: column {missing[0]!r} is missing; is it a yarnmd analyze results.csv?")
+        tables.append(t)
+    return pd.concat(tables, ignore_index=True) if tables else None
+
+
+#: The experiments' protocol in yarnmd: twisted by the clamps, pulled apart at constant grip speed.
+EXPERIMENT_PROTOCOL = ["protocol.separation=\"displacement\"", "protocol.twist_control=\"clamps\""]
+
+
+def simulation_overrides(test: Test, experiments: Experiments | None = None, match: str = "friction") -> list[str]:
+    """The config of the same test in yarnmd, as ``section.key=value`` overrides.
+
+    Kept: N, L/R, the twist in turns (so gamma), the packing fraction N (d/2)^2 / R^2 when
+    d is known (within yarnmd's 0.9069), and either mu_m (``match="friction"``: the same
+    fibres) or H (``match="hercules"``: mu_m scaled by (mu/mu_m of the test) / 1.13, so that
+    the simulation sits at the test's H on fig. 2(c)). Not kept: the sizes in metres (yarnmd's
+    fibre_diameter), the fibres' stiffness, density and bending, t_0 (yarnmd's prestrain), and
+    the test speed: the grips move at yarnmd's quasi-static protocol.grip_speed.
+    """
+    if match not in ("friction", "hercules"):
+        raise ManifestError(f"match = {match!r}: must be 'friction' (keep mu_m) or 'hercules' (keep H)")
+    n = test.n_fibres
+    if n < 2 or n % 2:
+        raise ManifestError(f"test {test.name!r}: n_fibres = {n}: a yarnmd yarn has two brushes of N/2 fibres, "
+                            "so N must be even and >= 2")
+    if test.friction is None:
+        raise ManifestError(f"test {test.name!r}: friction (mu_m) is not given; a simulation needs it")
+    mu_m = test.friction
+    if match == "hercules":
+        ratio = experiments.mu_over_mu_m(test.series)[0] if experiments is not None \
+            else PAPER_MU_OVER_MU_M_LABORATORY
+        mu_m = test.friction * ratio / model.MU_OVER_MU_M_SIMULATION
+    out = [f"yarn.n_fibres={n}", f"yarn.length_over_radius={test.length / test.radius:.6g}",
+           f"protocol.twist_turns={test.twist_turns:.6g}", f"material.friction={mu_m:.6g}", *EXPERIMENT_PROTOCOL]
+    if test.fibre_diameter_mm:
+        phi = n * (test.fibre_diameter_mm / 2) ** 2 / test.radius_mm ** 2
+        out.insert(1, f"yarn.packing_fraction={min(phi, 0.9069):.4g}")
+    return out
+
+
+def export_run_curve(run: str | Path, path: str | Path | None = None) -> tuple[Path, Path]:
+    """Write a finished displacement-mode run's grip force against grip displacement as a
+    tester's export (:func:`yarnmd.curves.write_curve`), and beside it a manifest that reads it
+    back with the run's own peak rule (the largest running mean over
+    :data:`yarnmd.measure.PEAK_WINDOW_CHUNKS` rows) and T_0. Returns (curve, manifest)."""
+    from . import __version__
+    from .analysis import SkipRun, _json_object
+    from .config import Config, read_toml
+    from .curves import write_curve
+    from .files import atomic_write_text, run_file
+    from .measure import PEAK_WINDOW_CHUNKS
+
+    run = Path(run)
+    if not (run / "config.toml").exists():
+        raise ManifestError(f"{run}: not a yarnmd run folder (no config.toml)")
+    cfg = Config.from_dict(read_toml(run / "config.toml"))
+    if cfg.protocol.separation != "displacement":
+        raise ManifestError(f"{run}: protocol.separation = {cfg.protocol.separation!r}: only a 'displacement' run "
+                            "has a force-displacement curve (a 'force' run raises the tension, not the grips)")
+    try:
+        result = _json_object(run / "result.json") if (run / "result.json").exists() else {}
+    except SkipRun as exc:
+        raise ManifestError(f"{run}: {exc}") from None
+    if result.get("status") != "done":
+        raise ManifestError(f"{run}: the run is not finished (no result.json with status done)")
+    history = pd.read_csv(run_file(run, "history_separate.csv"))
+    path = Path(path) if path is not None else run / "traction_curve.csv"
+    t0 = result["T_0"] if "T_0" in result else model.reference_tension(
+        cfg.yarn.n_fibres, result["beads"]["stretching_tension"], staple=cfg.yarn.staple)
+    header = [f'"Specimen label","yarnmd run {run.name}"', f'"Software","yarnmd {__version__}"',
+              f'"Grip speed","{cfg.protocol.grip_speed:g}","c"', f'"T_0","{t0:.7g}","N"', ""]
+    write_curve(path, history["displacement"], history["T"], header=header,
+                time=history["time"] - history["time"].iloc[0])
+    g = (result.get("geometry") or {})
+    radius = result.get("R") or g.get("radius_m") or cfg.yarn.radius
+    length = result.get("L") or g.get("length_m") or cfg.yarn.yarn_length
+    turns = result.get("theta_turns", cfg.protocol.twist_turns)
+    manifest = path.with_suffix(".toml")
+    atomic_write_text(manifest, "\n".join([
+        f"# The force-displacement curve of yarnmd run {run}, as a tester would export it.",
+        f"# peak = running_mean over {PEAK_WINDOW_CHUNKS} rows is yarnmd analyze's own peak rule (2 L/c).",
+        "[[series]]", f'name = "yarnmd {run.name}"', 'fibre = "simulated"', f"n_fibres = {cfg.yarn.n_fibres}",
+        f"fibre_diameter_mm = {cfg.yarn.fibre_diameter * 1e3:.7g}", f"radius_mm = {radius * 1e3:.7g}",
+        f"length_mm = {length * 1e3:.7g}", f"friction = {cfg.material.friction:g}", f"T0_N = {t0:.7g}",
+        'displacement_column = "Extension"', 'force_column = "Load"', 'peak = "running_mean"',
+        f"smoothing = {PEAK_WINDOW_CHUNKS}",
+        f'tests = [{{file = "{path.name}", twist_turns = {turns:.6g}}}]', ""]))
+    return path, manifest
