@@ -23,7 +23,8 @@ No LAMMPS here. A manifest (TOML) lists the tests; each is one tester export rea
   so in ``T0_source``.
 
 The fits are through the origin, over the twisted tests that failed by sliding, with
-standard errors (:func:`yarnmd.analysis.slope_through_origin`):
+standard errors that add to the residuals' (:func:`yarnmd.analysis.slope_through_origin`)
+the error of each series' T_0, which moves all its ln(T_M/T_0) alike:
 
 - fig. 2(a): ln(T_M/T_0) = g gamma^2 per series at one L/R, so g = 0.75 mu L / R;
 - fig. 2(b): ln(T_M/T_0) / gamma^2 = h L/R per series at one twist, so h = 0.75 mu;
@@ -330,9 +331,25 @@ class LawFit:
         return dict(self.__dict__)
 
 
-def _fits(table: pd.DataFrame) -> list[LawFit]:
+def _slope_fit(rows: pd.DataFrame, x, y, weight=None) -> tuple[float, float, int]:
+    """y = slope x through the origin over ``rows``, where y = weight (ln T_M - ln T_0): the
+    error adds, to the residuals', each series' T_0 error, which moves all its y alike."""
     from .analysis import slope_through_origin
 
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    c = np.ones_like(x) if weight is None else np.asarray(weight, float)
+    slope, stderr, n = slope_through_origin(x, y)
+    sxx = float(np.sum(x * x))
+    var = stderr ** 2 if math.isfinite(stderr) else 0.0
+    series = rows["series"].to_numpy()
+    ln_t0_error = (rows["T0_error"] / rows["T0"]).to_numpy(float)
+    for name in dict.fromkeys(series):
+        sel = series == name
+        var += (float(np.sum(x[sel] * c[sel])) / sxx * ln_t0_error[sel][0]) ** 2
+    return slope, math.sqrt(var) if n >= 2 else float("nan"), n
+
+
+def _fits(table: pd.DataFrame) -> list[LawFit]:
     fits = []
     used = table[table["in_fit"]]
     for sname, rows in used.groupby("series", sort=False):
@@ -341,7 +358,7 @@ def _fits(table: pd.DataFrame) -> list[LawFit]:
         lr = rows["L_over_R"].round(6)
         at = rows[lr == lr.mode().iloc[0]]
         if at["twist_turns"].nunique() >= 2:
-            g, se, n = slope_through_origin(at["gamma"] ** 2, at["ln_T_M_over_T0"])
+            g, se, n = _slope_fit(at, at["gamma"] ** 2, at["ln_T_M_over_T0"])
             r_over_l = 1.0 / at["L_over_R"].iloc[0]
             mu = g * r_over_l / model.EQ2_SLOPE
             fits.append(LawFit(sname, "fig2a", g, se, n, mu / mu_m if mu_m else float("nan"),
@@ -350,7 +367,8 @@ def _fits(table: pd.DataFrame) -> list[LawFit]:
         tw = rows["twist_turns"].round(6)
         at = rows[tw == tw.mode().iloc[0]]
         if at["L_over_R"].round(6).nunique() >= 2:
-            h, se, n = slope_through_origin(at["L_over_R"], at["ln_T_M_over_T0"] / at["gamma"] ** 2)
+            h, se, n = _slope_fit(at, at["L_over_R"], at["ln_T_M_over_T0"] / at["gamma"] ** 2,
+                                  weight=1.0 / at["gamma"] ** 2)
             fits.append(LawFit(sname, "fig2b", h, se, n, h / model.EQ2_SLOPE / mu_m if mu_m else float("nan"),
                                se / model.EQ2_SLOPE / mu_m if mu_m else float("nan")))
     known = used[used["mu_m"].notna() & (used["mu_m"] > 0)]
@@ -360,7 +378,7 @@ def _fits(table: pd.DataFrame) -> list[LawFit]:
     for sname, rows in groups:
         if len(rows) >= 2:
             x = model.EQ2_SLOPE * rows["mu_m"] * rows["theta"] ** 2 * rows["R"] / rows["L"]
-            k, se, n = slope_through_origin(x, rows["ln_T_M_over_T0"])
+            k, se, n = _slope_fit(rows, x, rows["ln_T_M_over_T0"])
             fits.append(LawFit(sname, "mu", k, se, n, k, se))
     return fits
 
@@ -479,34 +497,52 @@ class Experiments:
         return hits[0]
 
 
+def _intercept_fit(x, y) -> tuple[float, float, float]:
+    """(intercept, its standard error, residual std) of y = a + b x by least squares; NaN
+    where there are too few points (two for a, three for the errors)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if len(np.unique(np.round(x, 12))) < 2:
+        return float("nan"), float("nan"), float("nan")
+    A = np.column_stack([np.ones_like(x), x])
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    if len(x) < 3:
+        return float(coef[0]), float("nan"), float("nan")
+    s2 = float(np.sum((y - A @ coef) ** 2)) / (len(x) - 2)
+    return float(coef[0]), math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0]), math.sqrt(s2)
+
+
 def _with_reference_tension(table: pd.DataFrame) -> pd.DataFrame:
-    """T_0, its source, ln(T_M/T_0) and H for every test (see the module doc)."""
+    """T_0, its error and source, ln(T_M/T_0) and H for every test (see the module doc).
+
+    T_0's error is what a fit must carry, for an error in T_0 shifts every ln(T_M/T_0) of
+    its series alike: from several zero-twist tests, their standard error; from one, the
+    series' test-to-test scatter (the residual spread of ln T_M about a line in
+    theta^2 R / L), since one test cannot show its own; fitted, the intercept's error."""
     table = table.copy()
     table["T0"], table["T0_error"], table["T0_source"] = np.nan, np.nan, ""
     for sname, rows in table.groupby("series", sort=False):
         idx = rows.index
         sliding = rows[~rows["capped_by_rupture"]]
         zero = sliding[sliding["twist_turns"] == 0]
+        x = (sliding["theta"] ** 2 * sliding["R"] / sliding["L"]).to_numpy(float)
+        a, a_err, scatter = _intercept_fit(x, np.log(sliding["T_M"].to_numpy(float)))
         if rows["T0_given"].notna().any():
             t0, err, src = float(rows["T0_given"].dropna().iloc[0]), 0.0, "given"
-        elif len(zero):
+        elif len(zero) > 1:
             t0 = float(zero["T_M"].mean())
-            err = (float(zero["T_M"].std(ddof=1)) / math.sqrt(len(zero)) if len(zero) > 1
-                   else float(zero["T_M_error"].iloc[0]))
-            src = f"zero-twist test{'s' if len(zero) > 1 else ''} ({len(zero)})"
-        else:
-            x = (sliding["theta"] ** 2 * sliding["R"] / sliding["L"]).to_numpy(float)
-            y = np.log(sliding["T_M"].to_numpy(float))
-            if len(np.unique(np.round(x, 12))) >= 2:
-                A = np.column_stack([np.ones_like(x), x])
-                coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-                dof = max(len(x) - 2, 1)
-                s2 = float(np.sum((y - A @ coef) ** 2)) / dof
-                se = math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0]) if len(x) > 2 else float("nan")
-                t0, err, src = math.exp(coef[0]), math.exp(coef[0]) * se, "fitted: intercept of ln T_M against " \
-                                                                           "theta^2 R / L (no zero-twist test)"
+            err = float(zero["T_M"].std(ddof=1)) / math.sqrt(len(zero))
+            src = f"zero-twist tests ({len(zero)}), +- their standard error"
+        elif len(zero) == 1:
+            t0 = float(zero["T_M"].iloc[0])
+            if math.isfinite(scatter):
+                err, src = t0 * scatter, f"zero-twist test (1), +- the series' scatter ({scatter:.1%})"
             else:
-                t0, err, src = float("nan"), float("nan"), "none: no zero-twist test, and too few twists to fit one"
+                err, src = float(zero["T_M_error"].iloc[0]), "zero-twist test (1), +- its peak's error only"
+        elif math.isfinite(a):
+            t0, err, src = math.exp(a), math.exp(a) * a_err, "fitted: intercept of ln T_M against theta^2 R / L " \
+                                                              "(no zero-twist test)"
+        else:
+            t0, err, src = float("nan"), float("nan"), "none: no zero-twist test, and too few twists to fit one"
         table.loc[idx, "T0"], table.loc[idx, "T0_error"], table.loc[idx, "T0_source"] = t0, err, src
     table["T_M_over_T0"] = table["T_M"] / table["T0"]
     table["ln_T_M_over_T0"] = np.log(table["T_M_over_T0"])

@@ -85,8 +85,9 @@ COLUMNS = {"instron": ('"Extension"', '"Load"'), "semicolon": ('"Weg"', '"Standa
            "whitespace": ('"Displacement"', '"Force"')}
 
 
-def main(out: Path = HERE) -> None:
-    rng = np.random.default_rng(20220218)  # the paper's publication date
+def main(out: Path = HERE, seed: int = 20220218) -> None:
+    """Write the data files, truth.csv, tests.toml and bad/ into ``out`` (seed: the paper's date)."""
+    rng = np.random.default_rng(seed)
     out = Path(out)
     (out / "data").mkdir(parents=True, exist_ok=True)
     truth = ["series,file,twist_turns,length_mm,H,T_M_model,T_M_true,T_r_true,capped"]
