@@ -131,7 +131,8 @@ def test_the_fits_give_back_the_model_friction_ratio(example):
 
 def test_the_stated_error_of_mu_over_mu_m_is_its_scatter_over_datasets(tmp_path):
     """30 synthetic campaigns: (fit - 0.63) / stated error has the spread of a unit normal
-    within what 30 draws allow. Without T_0's error in it the spread was 3x too wide at fig. 2(b)."""
+    within what 30 draws allow (measured: 0.85 over all, 1.17 at fig. 2(b); with the
+    residuals' error alone, fig. 2(b)'s spread was 3.6)."""
     pulls = {"all": [], "flax 2.5 turns": []}
     for seed in range(30):
         MAKE.main(tmp_path / str(seed), seed=seed)

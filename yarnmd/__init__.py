@@ -13,6 +13,9 @@ The way from a config to results, one module per step::
     calibration.py   effective friction of the bead chains
     stages.py        stretch, twist, separate (force or displacement)
     simulation.py    yarnmd run: the stage loop; engine.py: the only lammps import
+    analysis.py      yarnmd analyze: run folders to T_M against H
+    curves.py        tensile testers' force-displacement files
+    experiments.py   yarnmd experiment: measured tests, T_M, T_r, T_0, the fits
 
 Notebook use::
 
@@ -30,14 +33,18 @@ from .errors import ConfigError, YarnmdError  # noqa: E402
 from .geometry import YarnGeometry, build_geometry  # noqa: E402
 from .simulation import run  # noqa: E402
 
-__all__ = ["Analysis", "Build", "Config", "ConfigError", "YarnGeometry", "YarnmdError", "build", "build_geometry",
+__all__ = ["Analysis", "Build", "Experiments", "Config", "ConfigError", "YarnGeometry", "YarnmdError", "build", "build_geometry",
            "load_config", "run", "__version__"]
 
 
 def __getattr__(name):
-    # yarnmd.Analysis is imported on first use: it pulls in pandas and MDAnalysis
+    # yarnmd.Analysis and yarnmd.Experiments are imported on first use: they pull in pandas (and MDAnalysis)
     if name == "Analysis":
         from .analysis import Analysis
 
         return Analysis
+    if name == "Experiments":
+        from .experiments import Experiments
+
+        return Experiments
     raise AttributeError(f"module 'yarnmd' has no attribute {name!r}")
