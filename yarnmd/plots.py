@@ -284,11 +284,15 @@ def plot_measured_against_gamma_squared(experiments, ax=None):
 
 
 def plot_measured_against_length(experiments, ax=None):
-    """ln(T_M/T_0)/gamma^2 against L/R, with each series' fit through the origin (fig. 2b)."""
+    """ln(T_M/T_0)/gamma^2 against L/R for the series at one twist and several L, with each
+    one's fit through the origin (fig. 2b)."""
     ax = _axes(ax)
     table = experiments.table
     colours = {}
     twisted = table[table["in_fit"]]
+    in_l = {f.series for f in experiments.fits if f.law == "fig2b"}
+    if in_l:  # as the paper's fig. 2(b): the series at one twist and several L
+        twisted = twisted[twisted["series"].isin(in_l)]
     for name, rows, m, colour in _series(twisted):
         colours[name] = colour
         ax.plot(rows["L_over_R"], rows["ln_T_M_over_T0"] / rows["gamma"] ** 2, m, ms=3.5, mfc="none",
