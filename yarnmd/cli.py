@@ -330,7 +330,8 @@ def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="yarnmd", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"yarnmd {__version__}")
     parser.add_argument("--traceback", action="store_true", help="show the full traceback on errors")
-    sub = parser.add_subparsers(dest="verb", required=True, metavar="{config,build,run,analyze,experiment,curve,calibrate}")
+    sub = parser.add_subparsers(dest="verb", required=True,
+                                metavar="{config,build,run,analyze,experiment,curve,calibrate}")
     for add in (add_config, add_build, add_run, add_analyze, add_experiment, add_curve, add_calibrate):
         add(sub)
     return parser

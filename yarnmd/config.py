@@ -465,25 +465,26 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     return section, key, value
 
 
-def read_toml(path: str | Path) -> dict:
-    """Read a TOML file, turning every way it can fail into one ConfigFileError line."""
+def read_toml(path: str | Path, what: str = "config file") -> dict:
+    """Read a TOML file, turning every way it can fail into one ConfigFileError line that
+    calls it ``what`` (a config file, a sweep file, a manifest)."""
     path = Path(path)
     try:
         text = path.read_bytes().decode("utf-8-sig")  # a byte-order mark, as some editors write, is dropped
     except FileNotFoundError:
-        raise ConfigFileError(f"config file {str(path)!r} does not exist") from None
+        raise ConfigFileError(f"{what} {str(path)!r} does not exist") from None
     except IsADirectoryError:
-        raise ConfigFileError(f"config file {str(path)!r} is a directory, not a TOML file") from None
+        raise ConfigFileError(f"{what} {str(path)!r} is a directory, not a TOML file") from None
     except PermissionError:
-        raise ConfigFileError(f"config file {str(path)!r} cannot be read (permission denied)") from None
+        raise ConfigFileError(f"{what} {str(path)!r} cannot be read (permission denied)") from None
     except UnicodeDecodeError as exc:
-        raise ConfigFileError(f"config file {str(path)!r} is not UTF-8 text: {exc.reason}") from None
+        raise ConfigFileError(f"{what} {str(path)!r} is not UTF-8 text: {exc.reason}") from None
     except OSError as exc:
-        raise ConfigFileError(f"config file {str(path)!r} cannot be read: {exc.strerror}") from None
+        raise ConfigFileError(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigFileError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+        raise ConfigFileError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 
 
 def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Config:

@@ -39,7 +39,6 @@ the error of each series' T_0, which moves all its ln(T_M/T_0) alike:
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -91,8 +90,10 @@ class ManifestError(YarnmdError, ValueError):
 # the manifest
 
 @dataclass(frozen=True)
-class Test:
-    """One traction test as the manifest describes it (lengths in m, speed in m/s)."""
+class TractionTest:
+    """One traction test as the manifest describes it: ``values`` (also read as attributes,
+    ``test.twist_turns``) in the manifest's units (mm, mm/min, N); ``radius``, ``length`` and
+    ``twist_angle`` in m and rad."""
 
     series: str
     name: str
@@ -153,15 +154,12 @@ def _table(where: str, raw, manifest: str, file_allowed: bool) -> dict:
     return out
 
 
-def read_manifest(path: str | Path) -> list[Test]:
+def read_manifest(path: str | Path) -> list[TractionTest]:
     """The tests of a manifest, every field resolved (defaults < series < test)."""
+    from .config import read_toml
+
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ManifestError(f"{path}: no such manifest") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ManifestError(f"{path}: not TOML: {exc}") from None
+    data = read_toml(path, what="manifest")
     manifest = path.name
     unknown = set(data) - {"defaults", "series"}
     if unknown:
@@ -194,7 +192,8 @@ def read_manifest(path: str | Path) -> list[Test]:
             if missing:
                 raise ManifestError(f"{manifest}: {where}: {missing[0]} is missing ({FIELDS[missing[0]][2]})")
             values["name"] = rt.get("name", Path(values["file"]).stem)
-            tests.append(Test(series=sname, name=values["name"], path=path.parent / values["file"], values=values))
+            tests.append(TractionTest(series=sname, name=values["name"], path=path.parent / values["file"],
+                                      values=values))
     return tests
 
 
@@ -415,7 +414,7 @@ class Experiments:
         return self
 
     @staticmethod
-    def _row(t: Test, curve: Curve) -> dict:
+    def _row(t: TractionTest, curve: Curve) -> dict:
         p = find_peak(curve.displacement, curve.force, t.smoothing, t.rupture_drop, t.peak)
         R, L, theta = t.radius, t.length, t.twist_angle
         mu_m = t.friction if t.friction is not None else float("nan")
@@ -486,7 +485,7 @@ class Experiments:
         """yarnmd config overrides (``section.key=value``) for the same test in simulation."""
         return simulation_overrides(self._find(test), self, match)
 
-    def _find(self, name: str) -> Test:
+    def _find(self, name: str) -> TractionTest:
         self._need()
         hits = [t for t in self.tests if t.name == name or f"{t.series}/{t.name}" == name]
         if not hits:
@@ -576,7 +575,8 @@ def read_simulations(folders) -> pd.DataFrame | None:
 EXPERIMENT_PROTOCOL = ["protocol.separation=\"displacement\"", "protocol.twist_control=\"clamps\""]
 
 
-def simulation_overrides(test: Test, experiments: Experiments | None = None, match: str = "friction") -> list[str]:
+def simulation_overrides(test: TractionTest, experiments: Experiments | None = None,
+                         match: str = "friction") -> list[str]:
     """The config of the same test in yarnmd, as ``section.key=value`` overrides.
 
     Kept: N, L/R, the twist in turns (so gamma), the packing fraction N (d/2)^2 / R^2 when

@@ -36,12 +36,11 @@ import argparse
 import itertools
 import json
 import sys
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from .build import build, config_hash
-from .config import Config, load_config, parse_override
+from .config import Config, load_config, parse_override, read_toml
 from .errors import ConfigError, YarnmdError
 
 
@@ -119,12 +118,7 @@ def _label(text: str) -> str:
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file (every point's config is validated too)."""
     path = Path(path).absolute()
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise YarnmdError(f"sweep file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise YarnmdError(f"sweep file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, what="sweep file")
     for key in data:
         if key not in ("sweep", "vary", "series"):
             raise ConfigError(key, data[key], "unknown section of a sweep file; allowed: sweep, vary, series")
