@@ -215,15 +215,20 @@ def run_calibrate(args) -> int:
     return 0
 
 
+def _add_output_args(p, default: str, fits: str, row: str, rest: str) -> None:
+    """-o OUT, --json and --no-figures of the verbs that write a table, fits, figures and a report."""
+    p.add_argument("-o", "--output", metavar="OUT", default=default,
+                   help=f"folder for results.csv, {fits}, figures and report.md (default: {default})")
+    p.add_argument("--json", action="store_true",
+                   help=f"print one JSON object per {row} instead of the table, one per line (JSON Lines), null for "
+                        f"a missing value; stdout carries nothing else ({rest} go to stderr)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+
+
 def add_analyze(sub) -> None:
     p = sub.add_parser("analyze", help="T_M against H over run folders, the fit to eq. 2, figures and a report")
     p.add_argument("runs", nargs="+", metavar="DIR", help="run folders or glob patterns ('runs/*')")
-    p.add_argument("-o", "--output", metavar="OUT", default="analysis",
-                   help="folder for results.csv, fit.json, figures and report.md (default: analysis)")
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object per run instead of the table, one per line (JSON Lines), null for a "
-                        "missing value; stdout carries nothing else (the verdict and skipped runs go to stderr)")
-    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    _add_output_args(p, "analysis", "fit.json", "run", "the verdict and skipped runs")
     p.set_defaults(func=run_analyze)
 
 
@@ -258,12 +263,7 @@ def add_experiment(sub) -> None:
     p = sub.add_parser("experiment", help="measured traction tests: T_M, T_r, T_0 and the fits of figs. 1d-2c from "
                                           "tester exports listed in a manifest")
     p.add_argument("manifest", metavar="TESTS.toml", help="the manifest: [defaults] and [[series]] with their tests")
-    p.add_argument("-o", "--output", metavar="OUT", default="experiments",
-                   help="folder for results.csv, fits.json, figures and report.md (default: experiments)")
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object per test (JSON Lines), null for a missing value; stdout carries "
-                        "nothing else (the summary goes to stderr)")
-    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    _add_output_args(p, "experiments", "fits.json", "test", "the summary lines")
     p.add_argument("--simulations", action="append", default=[], metavar="DIR",
                    help="a folder written by yarnmd analyze, whose runs join fig. 2(c) as filled symbols "
                         "(repeatable)")
