@@ -29,7 +29,8 @@ def pairs(tmp_path_factory):
     reference = ["numerics.contact_model=granular", "protocol.loading_schedule=constant"]
     return {
         "reference": _run(tmp, "reference", *reference)[0],
-        "hertz_history": _run(tmp, "hertz_history", "protocol.loading_schedule=constant")[0],
+        **dict(zip(("hertz_history", "hertz_history_dir"), _run(tmp, "hertz_history",
+                                                                 "protocol.loading_schedule=constant"))),
         "probe": _run(tmp, "probe", "numerics.contact_model=granular")[0],
     }
 
@@ -72,3 +73,14 @@ def test_a_probe_that_reaches_max_tension_ratio_goes_back_and_the_slow_loading_d
     capped, _ = _run(tmp_path, "capped", "numerics.contact_model=granular", "protocol.max_tension_ratio=3.3")
     assert ref["stages"]["separate"]["probes"][0]["ln_t_separated"] > 1.2  # the cap is reached
     assert capped["ln_T_M_over_T0"] == pytest.approx(ref["ln_T_M_over_T0"], rel=0.05)
+
+
+def test_openmp_threads_give_the_same_amplification(pairs):
+    """numerics.omp_threads = 2 (LAMMPS's OPENMP styles) changes only the summation order:
+    against the same yarn on one thread, the same ln(T_M/T_0) to all 16 digits (measured)."""
+    ref, ref_dir = pairs["hertz_history"], pairs["hertz_history_dir"]
+    threaded, folder = _run(ref_dir.parent, "two_threads", "protocol.loading_schedule=constant",
+                            "numerics.omp_threads=2")
+    assert ref["ln_T_M_over_T0"] > 0.3
+    assert threaded["ln_T_M_over_T0"] == pytest.approx(ref["ln_T_M_over_T0"], rel=1e-6)
+    assert "pair gran/hertz/history/omp" in (folder / "log.lammps").read_text()

@@ -272,6 +272,9 @@ class Numerics(_Section):
     timestep_fraction: float = _param(0.3, "automatic timestep as a fraction of sqrt(m / k) of a bead and its bond",
                                       "", _between(0.0, 1.0))
     mpi_ranks: int = _param(1, "MPI ranks for yarnmd run", "", _positive)
+    omp_threads: int = _param(1, "OpenMP threads per MPI rank (LAMMPS's OPENMP package, -sf omp: the contacts "
+                              "and the integrator have threaded styles, the bonds none); 1: no threads", "",
+                              _positive)
     chunk_time: float = _param(0.5, "length of one run chunk: measurements, history rows, progress, and how "
                                "fast a run stops cleanly", "L/c", _positive)
     calibrate_friction: bool = _param(True, "measure the bead-chain friction at mu_m and twist_friction before a "
@@ -294,7 +297,7 @@ class Numerics(_Section):
 #: Fields added after campaigns were run, with their defaults: at the default they are left
 #: out of a config's identity (its hash), so the folders of those campaigns keep their names.
 LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
-                "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013}
+                "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1}
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

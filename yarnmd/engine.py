@@ -118,9 +118,11 @@ class Engine:
     on every rank in atom-ID order, so each rank takes the same decisions.
     """
 
-    def __init__(self, directory, log_append: bool = False):
+    def __init__(self, directory, log_append: bool = False, threads: int = 1):
         self.directory = Path(directory).absolute()
         args = ["-screen", "none", "-nocite", "-log", "none"]
+        if threads > 1:  # the OPENMP package: the styles that have an /omp variant use it
+            args += ["-sf", "omp", "-pk", "omp", str(threads)]
         self.lmp = new_lammps(args)
         self.stage = "setup"
         self.rank = self.lmp.extract_setting("world_rank")

@@ -232,7 +232,8 @@ class Simulation:
 
     def _start(self, previous: str | None, stage: str, restart: Path | None = None) -> Engine:
         """Start LAMMPS for ``stage``: from the data file, the previous stage's restart, or ``restart``."""
-        engine = Engine(self.directory, log_append=(self.directory / "log.lammps").exists())
+        engine = Engine(self.directory, log_append=(self.directory / "log.lammps").exists(),
+                        threads=self.config.numerics.omp_threads)
         self.engine = engine
         engine.stage = stage
         if previous is None and restart is None:
