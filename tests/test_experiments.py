@@ -217,8 +217,19 @@ def test_bad_files_get_one_line_naming_the_file_and_the_line(tmp_path):
                                          r"'Time', 'Extension'"):
         read_curve(EXAMPLE / "bad" / "missing_column.csv", "Extension", "Load")
     (tmp_path / "words.csv").write_text("a report\nnothing, to, read\n")
-    with pytest.raises(CurveError, match="^words.csv: its last lines are not a table of numbers"):
+    with pytest.raises(CurveError, match="^words.csv: no line of numbers in it"):
         read_curve(tmp_path / "words.csv", 1, 2)
+    (tmp_path / "ragged.csv").write_text("x;y\n" + "\n".join(f"{i};{i}" + ";1" * (i % 2) for i in range(30)) + "\n")
+    with pytest.raises(CurveError, match="^ragged.csv: its last lines of numbers are not a table"):
+        read_curve(tmp_path / "ragged.csv", 1, 2)
+
+
+def test_a_trailer_below_the_numbers_is_ignored(tmp_path):
+    text = (EXAMPLE / "data" / "cotton_L800_3turns.csv").read_text() + '"End of test"\n"Operator","x"\n'
+    (tmp_path / "trailer.csv").write_text(text)
+    a = read_curve(tmp_path / "trailer.csv", "Extension", "Load")
+    b = read_curve(EXAMPLE / "data" / "cotton_L800_3turns.csv", "Extension", "Load")
+    assert np.array_equal(a.force, b.force)
 
 
 def test_a_written_curve_reads_back(tmp_path):

@@ -44,6 +44,7 @@ LAYOUTS = [(";", ","), (";", "."), ("\t", ","), ("\t", "."), (None, "."), (None,
 #: A curve needs at least this many rows to have a peak.
 MIN_ROWS = 20
 
+_STARTS_LIKE_A_NUMBER = re.compile(r'^\s*["\']?[-+]?[.,]?\d')
 _UNIT_IN_NAME = re.compile(r"^(.*?)\s*[\(\[]\s*([^()\[\]]+?)\s*[\)\]]\s*$")
 
 
@@ -88,13 +89,16 @@ def _numeric(line: str, sep: str | None, decimal: str, width: int | None = None)
 
 
 def _layout(name: str, lines: list[str]) -> tuple[str | None, str, int]:
-    tail = [ln for ln in lines if ln.strip()][-10:]
+    # the last lines that start like a number (a trailer such as "End of test" is not one)
+    tail = [ln for ln in lines if _STARTS_LIKE_A_NUMBER.match(ln)][-10:]
     for sep, decimal in LAYOUTS:
         widths = {len(_fields(ln, sep)) for ln in tail}
         if len(widths) == 1 and all(_numeric(ln, sep, decimal) for ln in tail):
             return sep, decimal, widths.pop()
-    raise CurveError(f"{name}: its last lines are not a table of numbers (separated by ';', ',', tabs or spaces, "
-                     f"with a decimal point or comma): {tail[-1][:60]!r}" if tail else f"{name}: the file is empty")
+    if not tail:
+        raise CurveError(f"{name}: no line of numbers in it (it is empty or holds only text)")
+    raise CurveError(f"{name}: its last lines of numbers are not a table (fields separated by ';', ',', tabs or "
+                     f"spaces, with a decimal point or comma): {tail[-1][:60]!r}")
 
 
 def _unit_key(unit: str, table: dict) -> str | None:
