@@ -78,3 +78,43 @@ def test_impossible_packing_is_refused():
     # at most 7 points with mutual distance >= 2 fit in a disc of radius 2
     with pytest.raises(GeometryError, match="lower yarn.packing_fraction"):
         pack_fibres(8, 1.0, 2.0, np.random.default_rng(0), max_sweeps=2000)
+
+
+def test_a_yarn_built_twisted_has_the_nominal_twist_and_the_straight_yarn_s_fibres():
+    """yarn.built_twisted: each fibre on the helix of its radius, beads l apart along it, so
+    each keeps the straight fibre's length and spans L cos(alpha) in z; the measured twist
+    (over each fibre's own span, yarnmd.measure) is then theta cos(alpha)."""
+    from scipy.spatial import cKDTree
+
+    from yarnmd.geometry import chain_lengths
+    from yarnmd.measure import measure_twist
+
+    yarn = Yarn(n_fibres=20, length_over_radius=60.0)
+    turns = 3.02
+    straight = build_geometry(yarn, turns)
+    twisted = build_geometry(Yarn(n_fibres=20, length_over_radius=60.0, built_twisted=True), turns)
+    assert np.allclose(chain_lengths(twisted.positions, twisted.fibre),
+                       chain_lengths(straight.positions, straight.fibre), rtol=1e-4)
+    tw = measure_twist(twisted.positions, twisted.fibre, yarn.fibre_diameter)
+    theta, r = 2 * np.pi * turns, tw.fibre_radius
+    cos_alpha = 1 / np.sqrt(1 + (r * theta / straight.length) ** 2)
+    assert tw.fibre_twist == pytest.approx(theta * cos_alpha, rel=2e-3)
+    assert tw.radius == pytest.approx(straight.radius, rel=1e-5)  # the same cross-section, turned
+    # the cross-sections are turned rigidly: beads of two fibres come no closer than
+    # d cos(alpha) of the outer one (helices at the packing's contact distance)
+    pairs = cKDTree(twisted.positions).query_pairs(yarn.fibre_diameter * 0.999, output_type="ndarray")
+    other = pairs[twisted.fibre[pairs[:, 0]] != twisted.fibre[pairs[:, 1]]]
+    gap = np.linalg.norm(twisted.positions[other[:, 0]] - twisted.positions[other[:, 1]], axis=1)
+    assert gap.min() >= yarn.fibre_diameter * cos_alpha.min() * 0.999
+    assert np.array_equal(build_geometry(Yarn(n_fibres=20, built_twisted=True), 0.0).positions,
+                          build_geometry(Yarn(n_fibres=20), 0.0).positions)
+
+
+def test_built_twisted_is_for_continuous_fibres_twisted_by_forces():
+    from yarnmd.config import load_config
+    from yarnmd.errors import ConfigError
+
+    for extra in (["yarn.fibres=staple", "protocol.separation=displacement"],
+                  ["protocol.separation=displacement", "protocol.twist_control=clamps"]):
+        with pytest.raises(ConfigError, match="yarn.built_twisted = True: is for continuous fibres"):
+            load_config(overrides=["yarn.built_twisted=true", *extra])
