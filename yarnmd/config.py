@@ -147,11 +147,6 @@ class Yarn(_Section):
                                 "simulations); 'staple': fibres of length Lf = L whose ends are spread uniformly "
                                 "along the yarn, separated across a plane (the paper's fig. 4c, eq. 7b)", "",
                                 _one_of("continuous", "staple"), kind=str, optional=True)
-    built_twisted: bool = _param(False, "continuous fibres: build them already on the helices of the nominal "
-                                 "twist (protocol.twist_turns; each fibre keeps its length, so the outer ones span "
-                                 "less in z), so the twist stage starts near the yarn it makes and "
-                                 "protocol.twist_time can be short; false: straight, twisted by the twist stage", "",
-                                 None)
 
     @property
     def fibre_radius(self) -> float:
@@ -302,8 +297,7 @@ class Numerics(_Section):
 #: Fields added after campaigns were run, with their defaults: at the default they are left
 #: out of a config's identity (its hash), so the folders of those campaigns keep their names.
 LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
-                "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1,
-                "yarn.built_twisted": False}
+                "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1}
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}
@@ -358,10 +352,6 @@ class Config:
             raise ConfigError("protocol.twist_control", "clamps",
                               "needs protocol.separation = 'displacement' (the clamps become the grips) and "
                               "continuous fibres")
-        if y.built_twisted and (y.staple or self.protocol.twist_control == "clamps"):
-            raise ConfigError("yarn.built_twisted", True,
-                              "is for continuous fibres twisted by end forces (a staple yarn is always built "
-                              "twisted; clamps twist a straight yarn themselves)")
         if y.staple and self.protocol.separation != "displacement":
             raise ConfigError("protocol.separation", self.protocol.separation,
                               "must be 'displacement' for a staple yarn (yarn.fibres = 'staple'): its halves are "

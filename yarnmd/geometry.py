@@ -202,8 +202,7 @@ class YarnGeometry:
 def build_geometry(yarn: Yarn, twist_turns: float = 0.0) -> YarnGeometry:
     """Make the yarn described by the ``[yarn]`` config section; reproducible from its seed.
 
-    Continuous fibres are built straight (the twist stage twists them), or with
-    ``yarn.built_twisted`` already on the helices of ``twist_turns``. A staple yarn is
+    Continuous fibres are built straight (the twist stage twists them). A staple yarn is
     built already twisted by ``twist_turns`` per fibre length (``protocol.twist_turns``):
     end forces cannot twist it, since a couple on a staple fibre's ends tilts the fibre
     about its own centre, and fibres centred at different heights would turn their part
@@ -217,23 +216,10 @@ def build_geometry(yarn: Yarn, twist_turns: float = 0.0) -> YarnGeometry:
     brush = rng.permutation(np.repeat([0, 1], n // 2))
     beads_per_fibre = int(math.floor(length / l + 1e-9)) + 1
     phase = rng.random(n) * l
+    z = phase[:, None] + l * np.arange(beads_per_fibre)[None, :]
     positions = np.empty((n, beads_per_fibre, 3))
-    if yarn.built_twisted and twist_turns > 0:
-        # each fibre on the helix of its radius r, tan(alpha) = r theta / L, its beads l apart
-        # along it (the same fibre as straight, spanning L cos(alpha) in z), the cross-section
-        # turned by theta (z - L/2) / L: the ends of every fibre at -+ theta/2 about mid-height
-        theta = 2 * math.pi * twist_turns
-        span = (beads_per_fibre - 1) * l
-        cos_alpha = 1.0 / np.sqrt(1.0 + (np.hypot(centres[:, 0], centres[:, 1]) * theta / span) ** 2)
-        z = span / 2 + (phase[:, None] - l / 2 + l * (np.arange(beads_per_fibre)[None, :]
-                                                        - (beads_per_fibre - 1) / 2)) * cos_alpha[:, None]
-        turn = theta * (z - span / 2) / span
-        positions[..., 0] = centres[:, 0, None] * np.cos(turn) - centres[:, 1, None] * np.sin(turn)
-        positions[..., 1] = centres[:, 0, None] * np.sin(turn) + centres[:, 1, None] * np.cos(turn)
-    else:
-        z = phase[:, None] + l * np.arange(beads_per_fibre)[None, :]
-        positions[..., 0] = centres[:, 0, None]
-        positions[..., 1] = centres[:, 1, None]
+    positions[..., 0] = centres[:, 0, None]
+    positions[..., 1] = centres[:, 1, None]
     positions[..., 2] = z
     first = np.arange(n) * beads_per_fibre
     return YarnGeometry(centres=centres, brush=brush, positions=positions.reshape(-1, 3),

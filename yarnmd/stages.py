@@ -141,12 +141,6 @@ def _twisted_staple(sim) -> bool:
     return sim.geometry.kind == "staple" and sim.config.protocol.twist_turns > 0
 
 
-def _built_twisted(sim) -> bool:
-    """Fibres built on their helices (a twisted staple yarn, or yarn.built_twisted): the end
-    forces s hold the twist from the stretch on, and strain is measured along the chains."""
-    return _twisted_staple(sim) or (sim.config.yarn.built_twisted and sim.config.protocol.twist_turns > 0)
-
-
 class Stretch(Stage):
     """t_0 on both ends of every fibre, damped, until the fibres' strain has settled."""
 
@@ -155,17 +149,17 @@ class Stretch(Stage):
     def setup(self, sim):
         super().setup(sim)
         _tension_fixes(sim)
-        if _built_twisted(sim):
-            # A yarn built twisted: the end forces s hold it from the start, and it is
-            # stretched without friction, since twisted fibres hold tension by friction
-            # (a staple yarn at 0.05: the mean fibre strain stayed at 0.85 prestrain, creeping).
+        if _twisted_staple(sim):
+            # A staple yarn is built twisted: the end forces s hold it from the start, and it
+            # is stretched without friction, since twisted fibres hold tension by friction
+            # (even at 0.05, the mean fibre strain stayed at 0.85 prestrain, creeping).
             _twist_fixes(sim)
             _set_friction(sim, 0.0)
         sim.engine.command(f"fix calm all viscous {sim.beads.stretch_drag:.10g}")
 
     def _strain(self, sim):
         g = sim.geometry
-        if g.kind == "staple" or _built_twisted(sim):
+        if g.kind == "staple":
             return _chain_strain(sim)
         z = sim.positions()[:, 2]
         span = z[g.top_ends] - z[g.bottom_ends]
@@ -199,7 +193,7 @@ class Stretch(Stage):
 
     def teardown(self, sim):
         sim.engine.command("unfix calm\nunfix stretch_top\nunfix stretch_bottom")
-        if _built_twisted(sim):
+        if _twisted_staple(sim):
             sim.engine.command("unfix twist_top\nunfix twist_bottom")
         return {"strain": self.history[-1]["strain"], "steps": sim.engine.step - self.start_step}
 
