@@ -23,8 +23,10 @@ def _run(tmp, name, *overrides):
 def test_a_field_at_its_later_default_leaves_the_hash_alone():
     plain = load_config()
     assert "separation_damping" not in plain.identity()["protocol"]
+    # an optional field unset by default (None) cannot be written as an override: it is left out
     assert config_hash(plain) == config_hash(load_config(overrides=[f"{k}={v!r}".replace("'", '"')
-                                                                    for k, v in LATER_FIELDS.items()]))
+                                                                    for k, v in LATER_FIELDS.items()
+                                                                    if v is not None]))
     assert config_hash(plain) != config_hash(load_config(overrides=["protocol.separation_damping=0.01"]))
 
 

@@ -260,6 +260,12 @@ class Protocol(_Section):
                                        "1 / (L/c)", _positive)
     probe_margin: float = _param(0.6, "force mode, 'probe' schedule: how far below the probe's separation (in "
                                  "ln t) the quasi-static loading starts", "", _positive)
+    probe_max_strain: float | None = _param(None, "force mode, 'probe' schedule: the probe goes back as if the "
+                                            "brushes had separated once the pulled fibres' strain, prestrain t / t_0, "
+                                            "exceeds this (the probe overshoots t_M by about 2 in ln t, and fibres "
+                                            "strained past 25 % make a step several times dearer); unset: only "
+                                            "max_tension_ratio caps the probe", "", _positive, kind=float,
+                                            optional=True)
 
 
 @dataclass(frozen=True)
@@ -297,7 +303,8 @@ class Numerics(_Section):
 #: Fields added after campaigns were run, with their defaults: at the default they are left
 #: out of a config's identity (its hash), so the folders of those campaigns keep their names.
 LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
-                "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1}
+                "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1,
+                "protocol.probe_max_strain": None}
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}
@@ -406,7 +413,7 @@ class Config:
         for key, default in LATER_FIELDS.items():
             section, name = key.split(".")
             if out[section].get(name) == default:
-                del out[section][name]
+                out[section].pop(name, None)  # an unset optional field (None) is not in to_dict at all
         return out
 
     def replace(self, **changes: dict) -> "Config":

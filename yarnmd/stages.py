@@ -495,7 +495,8 @@ class ForceSeparation(Stage):
             return True
         if self.phase == "probe" and ln_t - self.snapshots[-1]["ln_t"] >= PROBE_SNAPSHOT_SPACING:
             self._snapshot(sim, ln_t)
-        if t / t0 > p.max_tension_ratio and self.phase == "probe":
+        strained = p.probe_max_strain is not None and p.prestrain * t / t0 > p.probe_max_strain
+        if self.phase == "probe" and (t / t0 > p.max_tension_ratio or strained):
             # The fast probe detects a separation late (at N = 20 it separated at ln t = 7.0
             # where the slow loading gave 4.95): reaching the cap, it goes back as if the
             # brushes had separated there, and the slow loading decides.
