@@ -278,6 +278,16 @@ def test_the_cli_names_the_bad_file_in_one_line(tmp_path):
     assert r.stderr.strip().splitlines() == [
         "yarnmd: missing_column.csv: no force column 'Load'; its columns are 'Time', 'Extension'"]
     assert not (tmp_path / "out").exists()
+    # two bad files: one line each, each its own "yarnmd:"
+    text = (tmp_path / "bad" / "tests.toml").read_text().replace(
+        'tests = [{file = "missing_column.csv", twist_turns = 2}]',
+        'tests = [{file = "missing_column.csv", twist_turns = 2}, {file = "absent.csv", twist_turns = 3}]')
+    (tmp_path / "bad" / "two.toml").write_text(text)
+    r = subprocess.run([sys.executable, "-m", "yarnmd.cli", "experiment", "bad/two.toml", "-o", "out"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 2 and all(line.startswith("yarnmd: ") for line in lines)
+    assert "absent.csv: no such file" in lines[1]
 
 
 # --- the same test in simulation ----------------------------------------------------------

@@ -345,7 +345,8 @@ def main(argv: list[str] | None = None) -> int:
     except YarnmdError as exc:
         if args.traceback:
             raise
-        print(f"yarnmd: {exc}", file=sys.stderr)
+        for line in str(exc).splitlines() or [""]:  # several bad files: one line each
+            print(f"yarnmd: {line}", file=sys.stderr)
         return exc.exit_status
     except OSError as exc:  # a folder that cannot be written, a disk that is full: one line, not a trace
         if args.traceback:
