@@ -84,3 +84,15 @@ def test_openmp_threads_give_the_same_amplification(pairs):
     assert ref["ln_T_M_over_T0"] > 0.3
     assert threaded["ln_T_M_over_T0"] == pytest.approx(ref["ln_T_M_over_T0"], rel=1e-6)
     assert "pair gran/hertz/history/omp" in (folder / "log.lammps").read_text()
+
+
+def test_a_probe_capped_by_fibre_strain_goes_back_there_and_the_slow_loading_decides(pairs, tmp_path):
+    """protocol.probe_max_strain: the probe goes back once prestrain t / t_0 passes the cap
+    (here 2.5e-3, t / t_0 = 2.5, below the uncapped probe's separation at ln t = 1.70)."""
+    ref = pairs["probe"]
+    capped, _ = _run(tmp_path, "strain_capped", "numerics.contact_model=granular",
+                     "protocol.probe_max_strain=2.5e-3")
+    first = capped["stages"]["separate"]["probes"][0]
+    assert ref["stages"]["separate"]["probes"][0]["ln_t_separated"] > 1.2
+    assert np.log(2.5) < first["ln_t_separated"] <= np.log(2.5) + 0.1 + 1e-9
+    assert capped["ln_T_M_over_T0"] == pytest.approx(ref["ln_T_M_over_T0"], rel=0.05)

@@ -357,6 +357,9 @@ class ForceSeparation(Stage):
       count. A yarn that does not come to rest within SETTLE_MAX_TRANSITS, or whose brushes
       separate under the held tension, goes back another probe_margin. Going back to the
       first snapshot (t_0) needs no settling: it is the yarn the twist stage left.
+      ``probe_max_strain`` (unset by default) sends the probe back, as at a separation,
+      once the pulled fibres' strain prestrain t / t_0 passes it: the probe's last chunks,
+      far past t_M, cost the most (benchmarks/RESULTS.md).
     """
 
     name = "separate"
