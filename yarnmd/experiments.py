@@ -47,6 +47,7 @@ import pandas as pd
 
 from . import model
 from .curves import Curve, CurveError, read_curve
+from .measure import largest_running_mean
 from .errors import YarnmdError
 
 #: mu = 0.63 mu_m for the paper's laboratory yarns (after eq. 2).
@@ -234,15 +235,18 @@ class Peak:
     noise: float
 
 
-def _line_end(x, f) -> tuple[float, float]:
-    """Value and standard error at x[-1] of a straight line fitted to (x, f)."""
+def _line_fit(x, y, at: float) -> tuple[float, float, float]:
+    """(value at ``at``, its standard error, residual std) of y = a + b x by least squares;
+    NaN where there are too few points (two for the value, three for the errors)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if len(np.unique(np.round(x, 12))) < 2:
+        return float("nan"), float("nan"), float("nan")
+    A = np.column_stack([np.ones_like(x), x - at])
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
     if len(x) < 3:
-        return float(np.mean(f)), float("nan")
-    u = x - x[-1]
-    A = np.column_stack([np.ones_like(u), u])
-    coef, *_ = np.linalg.lstsq(A, f, rcond=None)
-    s2 = float(np.sum((f - A @ coef) ** 2)) / (len(x) - 2)
-    return float(coef[0]), math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0])
+        return float(coef[0]), float("nan"), float("nan")
+    s2 = float(np.sum((y - A @ coef) ** 2)) / (len(x) - 2)
+    return float(coef[0]), math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0]), math.sqrt(s2)
 
 
 def _parabola_vertex(x, f) -> tuple[float, float, float] | None:
@@ -285,7 +289,10 @@ def find_peak(displacement, force, smoothing: int = 11, rupture_drop: float = 0.
         span = np.arange(i, min(i + 2 * w + 1, len(f) - 1))
         j = int(span[np.argmin(f[span + 1] - f[span])])  # the force falls between samples j and j + 1
         lo = max(0, j - w + 1)
-        T_r, T_r_err = _line_end(x[lo:j + 1], f[lo:j + 1])
+        if j - lo >= 2:
+            T_r, T_r_err, _ = _line_fit(x[lo:j + 1], f[lo:j + 1], at=x[j])
+        else:
+            T_r, T_r_err = float(np.mean(f[lo:j + 1])), float("nan")
         x_r, end = float(x[j]), j + 1
     s = smooth[:end]
     k = int(np.argmax(s))
@@ -303,11 +310,9 @@ def find_peak(displacement, force, smoothing: int = 11, rupture_drop: float = 0.
     if vertex is not None:
         T_M, T_M_err, x_M, method = *vertex, "parabola"
     else:
-        # the largest full-window running mean (as yarnmd.measure.peak_tension on a run's history)
-        full = np.convolve(f[:end], np.ones(w) / w, mode="valid") if end >= w else f[:end]
-        m = int(np.argmax(full))
-        T_M, T_M_err, x_M, method = float(full[m]), sigma / math.sqrt(w), float(x[min(m + w // 2, end - 1)]), \
-            "running_mean"
+        # the largest full-window running mean, yarnmd.measure.peak_tension's rule on a run's history
+        T_M, m = largest_running_mean(f[:end], w)
+        T_M_err, x_M, method = sigma / math.sqrt(w), float(x[min(m + w // 2, end - 1)]), "running_mean"
     return Peak(T_M, T_M_err, x_M, T_r, T_r_err, x_r, "breaking" if falls.size else "sliding", False, method, sigma)
 
 
@@ -496,20 +501,6 @@ class Experiments:
         return hits[0]
 
 
-def _intercept_fit(x, y) -> tuple[float, float, float]:
-    """(intercept, its standard error, residual std) of y = a + b x by least squares; NaN
-    where there are too few points (two for a, three for the errors)."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    if len(np.unique(np.round(x, 12))) < 2:
-        return float("nan"), float("nan"), float("nan")
-    A = np.column_stack([np.ones_like(x), x])
-    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-    if len(x) < 3:
-        return float(coef[0]), float("nan"), float("nan")
-    s2 = float(np.sum((y - A @ coef) ** 2)) / (len(x) - 2)
-    return float(coef[0]), math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0]), math.sqrt(s2)
-
-
 def _with_reference_tension(table: pd.DataFrame) -> pd.DataFrame:
     """T_0, its error and source, ln(T_M/T_0) and H for every test (see the module doc).
 
@@ -524,7 +515,7 @@ def _with_reference_tension(table: pd.DataFrame) -> pd.DataFrame:
         sliding = rows[~rows["capped_by_rupture"]]
         zero = sliding[sliding["twist_turns"] == 0]
         x = (sliding["theta"] ** 2 * sliding["R"] / sliding["L"]).to_numpy(float)
-        a, a_err, scatter = _intercept_fit(x, np.log(sliding["T_M"].to_numpy(float)))
+        a, a_err, scatter = _line_fit(x, np.log(sliding["T_M"].to_numpy(float)), at=0.0)
         if rows["T0_given"].notna().any():
             t0, err, src = float(rows["T0_given"].dropna().iloc[0]), 0.0, "given"
         elif len(zero) > 1:

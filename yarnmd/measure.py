@@ -108,11 +108,18 @@ def slips_from_displacements(fibre_dz: np.ndarray, brush: np.ndarray) -> np.ndar
     return np.where(in_a, -(fibre_dz - fibre_dz[~in_a].mean()), fibre_dz - fibre_dz[in_a].mean())
 
 
+def largest_running_mean(values, window: int) -> tuple[float, int]:
+    """(value, index of its first sample) of the largest mean over ``window`` successive
+    values (the largest value when there are fewer)."""
+    v = np.asarray(values, dtype=float)
+    if len(v) < window:
+        return float(v.max()), int(np.argmax(v))
+    means = np.convolve(v, np.ones(window) / window, mode="valid")
+    k = int(np.argmax(means))
+    return float(means[k]), k
+
+
 def peak_tension(tension) -> float:
     """T_M from the per-chunk tensions T of a displacement-mode run: the largest running
     mean over PEAK_WINDOW_CHUNKS chunks (the largest value when the run is shorter)."""
-    t = np.asarray(tension, dtype=float)
-    if len(t) < PEAK_WINDOW_CHUNKS:
-        return float(t.max())
-    window = np.ones(PEAK_WINDOW_CHUNKS) / PEAK_WINDOW_CHUNKS
-    return float(np.convolve(t, window, mode="valid").max())
+    return largest_running_mean(tension, PEAK_WINDOW_CHUNKS)[0]
