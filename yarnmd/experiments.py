@@ -92,20 +92,13 @@ class ManifestError(YarnmdError, ValueError):
 
 @dataclass(frozen=True)
 class TractionTest:
-    """One traction test as the manifest describes it: ``values`` (also read as attributes,
-    ``test.twist_turns``) in the manifest's units (mm, mm/min, N); ``radius``, ``length`` and
-    ``twist_angle`` in m and rad."""
+    """One traction test as the manifest describes it: ``values``, every field of FIELDS, in
+    the manifest's units (mm, mm/min, N); ``radius``, ``length`` and ``twist_angle`` in m and rad."""
 
     series: str
     name: str
     path: Path
     values: dict  # every field of FIELDS, resolved
-
-    def __getattr__(self, key):
-        try:
-            return self.__dict__["values"][key]
-        except KeyError:
-            raise AttributeError(key) from None
 
     @property
     def radius(self) -> float:
@@ -405,7 +398,9 @@ class Experiments:
         errors, rows = [], []
         for t in self.tests:
             try:
-                curve = read_curve(t.path, t.displacement_column, t.force_column, t.displacement_unit, t.force_unit)
+                v = t.values
+                curve = read_curve(t.path, v["displacement_column"], v["force_column"], v["displacement_unit"],
+                                   v["force_unit"])
             except CurveError as exc:
                 errors.append(str(exc))
                 continue
@@ -420,18 +415,19 @@ class Experiments:
 
     @staticmethod
     def _row(t: TractionTest, curve: Curve) -> dict:
-        p = find_peak(curve.displacement, curve.force, t.smoothing, t.rupture_drop, t.peak)
+        v = t.values
+        p = find_peak(curve.displacement, curve.force, v["smoothing"], v["rupture_drop"], v["peak"])
         R, L, theta = t.radius, t.length, t.twist_angle
-        mu_m = t.friction if t.friction is not None else float("nan")
-        return {"series": t.series, "test": t.name, "file": str(t.path), "fibre": t.fibre, "N": t.n_fibres,
-                "d": t.fibre_diameter_mm * 1e-3 if t.fibre_diameter_mm else float("nan"), "R": R, "L": L,
-                "L_over_R": L / R, "twist_turns": t.twist_turns, "theta": theta,
+        mu_m = v["friction"] if v["friction"] is not None else float("nan")
+        return {"series": t.series, "test": t.name, "file": str(t.path), "fibre": v["fibre"], "N": v["n_fibres"],
+                "d": v["fibre_diameter_mm"] * 1e-3 if v["fibre_diameter_mm"] else float("nan"), "R": R, "L": L,
+                "L_over_R": L / R, "twist_turns": v["twist_turns"], "theta": theta,
                 "gamma": model.twist_rate(theta, R, L), "mu_m": mu_m,
-                "speed": t.speed_mm_per_min * 1e-3 / 60 if t.speed_mm_per_min else float("nan"),
+                "speed": v["speed_mm_per_min"] * 1e-3 / 60 if v["speed_mm_per_min"] else float("nan"),
                 "T_M": p.T_M, "T_M_error": p.T_M_error, "displacement_at_peak": p.displacement_at_peak,
                 "T_r": p.T_r, "T_r_error": p.T_r_error, "displacement_at_rupture": p.displacement_at_rupture,
                 "failure_mode": p.failure_mode, "capped_by_rupture": p.capped_by_rupture, "peak_method": p.method,
-                "smoothing": t.smoothing, "noise": p.noise, "T0_given": t.T0_N or float("nan")}
+                "smoothing": v["smoothing"], "noise": p.noise, "T0_given": v["T0_N"] or float("nan")}
 
     def _need(self):
         if self._table is None:
@@ -579,21 +575,22 @@ def simulation_overrides(test: TractionTest, experiments: Experiments | None = N
     """
     if match not in ("friction", "hercules"):
         raise ManifestError(f"match = {match!r}: must be 'friction' (keep mu_m) or 'hercules' (keep H)")
-    n = test.n_fibres
+    v = test.values
+    n = v["n_fibres"]
     if n < 2 or n % 2:
         raise ManifestError(f"test {test.name!r}: n_fibres = {n}: a yarnmd yarn has two brushes of N/2 fibres, "
                             "so N must be even and >= 2")
-    if test.friction is None:
+    if v["friction"] is None:
         raise ManifestError(f"test {test.name!r}: friction (mu_m) is not given; a simulation needs it")
-    mu_m = test.friction
+    mu_m = v["friction"]
     if match == "hercules":
         ratio = experiments.mu_over_mu_m(test.series)[0] if experiments is not None \
             else PAPER_MU_OVER_MU_M_LABORATORY
-        mu_m = test.friction * ratio / model.MU_OVER_MU_M_SIMULATION
+        mu_m = v["friction"] * ratio / model.MU_OVER_MU_M_SIMULATION
     out = [f"yarn.n_fibres={n}", f"yarn.length_over_radius={test.length / test.radius:.6g}",
-           f"protocol.twist_turns={test.twist_turns:.6g}", f"material.friction={mu_m:.6g}", *EXPERIMENT_PROTOCOL]
-    if test.fibre_diameter_mm:
-        phi = n * (test.fibre_diameter_mm / 2) ** 2 / test.radius_mm ** 2
+           f"protocol.twist_turns={v['twist_turns']:.6g}", f"material.friction={mu_m:.6g}", *EXPERIMENT_PROTOCOL]
+    if v["fibre_diameter_mm"]:
+        phi = n * (v["fibre_diameter_mm"] / 2) ** 2 / v["radius_mm"] ** 2
         out.insert(1, f"yarn.packing_fraction={min(phi, 0.9069):.4g}")
     return out
 
