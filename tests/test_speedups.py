@@ -96,3 +96,25 @@ def test_a_probe_capped_by_fibre_strain_goes_back_there_and_the_slow_loading_dec
     assert ref["stages"]["separate"]["probes"][0]["ln_t_separated"] > 1.2
     assert np.log(2.5) < first["ln_t_separated"] <= np.log(2.5) + 0.1 + 1e-9
     assert capped["ln_T_M_over_T0"] == pytest.approx(ref["ln_T_M_over_T0"], rel=0.05)
+
+
+def test_the_neighbour_skin_changes_the_rebuilds_not_the_amplification(pairs):
+    """numerics.neighbor_skin moves no force. The tiny yarn's beads move less than half the
+    default skin (0.1 d) before it separates, so the default never rebuilds its lists; at
+    0.005 d they are rebuilt (counted per chunk in the separation's history), at 0.3 d never.
+    ln(T_M/T_0) is the default's to all 16 digits (measured; the bound leaves room for the
+    summation order, which a rebuild may change)."""
+    import pandas as pd
+
+    ref, ref_dir = pairs["hertz_history"], pairs["hertz_history_dir"]
+    builds, ln = {}, {}
+    for skin in (0.005, 0.3):
+        r, folder = _run(ref_dir.parent, f"skin_{skin:g}", "protocol.loading_schedule=constant",
+                         f"numerics.neighbor_skin={skin}")
+        assert f"neighbor        {skin * 1e-3:.10g} bin" in (folder / "settings.lmp").read_text()
+        builds[skin] = pd.read_csv(folder / "history_separate.csv")["neighbor_builds"].sum()
+        ln[skin] = r["ln_T_M_over_T0"]
+    assert pd.read_csv(ref_dir / "history_separate.csv")["neighbor_builds"].sum() == 0
+    assert builds[0.005] > 10 and builds[0.3] == 0
+    assert ln[0.005] == pytest.approx(ref["ln_T_M_over_T0"], rel=1e-6)
+    assert ln[0.3] == pytest.approx(ref["ln_T_M_over_T0"], rel=1e-6)

@@ -71,7 +71,7 @@ class BeadModel:
                    axial_stiffness=m.young_modulus * area,
                    stretching_tension=cfg.protocol.prestrain * m.young_modulus * area,
                    sound_speed=c, transit_time=y.yarn_length / c, timestep=dt,
-                   neighbor_skin=0.1 * y.fibre_diameter,
+                   neighbor_skin=cfg.numerics.neighbor_skin * y.fibre_diameter,
                    stretch_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi * c / y.yarn_length,
                    twist_drag=2.0 * cfg.protocol.preparation_damping * mass * math.pi
                    * math.sqrt(cfg.protocol.prestrain) * c / y.yarn_length,

@@ -296,6 +296,9 @@ class Numerics(_Section):
                                   "linear springs and damping equal the Hertz contact's secant ones (0.013: the "
                                   "median overlap at t_M at N = 20, mu_m = 1, 3 turns; 9e-4 after the twist)", "",
                                   _between(0.0, 0.5))
+    neighbor_skin: float = _param(0.1, "neighbour-list skin; LAMMPS rebuilds the lists when a bead has moved "
+                                  "half of it (a numerical knob: it moves no force, only the cost)", "d",
+                                  _between(0.0, 1.0, hi_open=False))
     bead_rotation: str = _param("frozen", "'frozen': beads do not rotate (fix nve), so they cannot roll past "
                                 "friction; 'free': beads rotate (fix nve/sphere)", "", _one_of("frozen", "free"))
 
@@ -304,7 +307,7 @@ class Numerics(_Section):
 #: out of a config's identity (its hash), so the folders of those campaigns keep their names.
 LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
                 "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1,
-                "protocol.probe_max_strain": None}
+                "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1}
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}
