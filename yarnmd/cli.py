@@ -105,8 +105,9 @@ def run_run(args) -> int:
             print(f"yarnmd: run: {str(target)!r} is not a build folder (no {CONFIG_FILE})", file=sys.stderr)
             return 2
         directory = target
+        cfg = load_config(directory / CONFIG_FILE)
         if "YARNMD_LOCK_HELD" not in os.environ:  # said once by the launching process, not by every MPI rank
-            _say_size(load_config(directory / CONFIG_FILE))
+            _say_size(cfg)
     else:
         cfg = load_config(target, args.overrides)
         existing = _existing_run_folder(cfg, args.output)
@@ -116,7 +117,7 @@ def run_run(args) -> int:
         _say_size(cfg)
         directory = build(cfg, args.output).directory
         print(f"built {directory}/")
-    ranks = args.np if args.np is not None else load_config(directory / CONFIG_FILE).numerics.mpi_ranks
+    ranks = args.np if args.np is not None else cfg.numerics.mpi_ranks
     r = run(directory, quiet=args.quiet, ranks=ranks)
     if not is_root():
         return 0

@@ -24,8 +24,8 @@ of the pulled ends' force decides whether the yarn keeps its twist:
   and s. It tells whether holding the ends' radius, as the grips do, matters.
 
 Each hold is one small object handed to :class:`yarnmd.stages.ForceSeparation`; its
-``apply`` issues its fixes after the tension fixes and returns their IDs, and the probe
-schedule calls it again on the engine it restarts from a snapshot.
+``apply`` issues its fixes after the tension fixes, and the probe schedule calls it again
+on the engine it restarts from a snapshot.
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ import math
 import numpy as np
 
 
-def orthoradial_fixes(sim, prefix: str, top: str, bottom: str, coefficient: str) -> list[str]:
+def orthoradial_fixes(sim, prefix: str, top: str, bottom: str, coefficient: str) -> None:
     """Fixes adding s = coefficient * r on the ``top`` ends (+e_phi) and the ``bottom`` ends
     (-e_phi), r measured from the yarn axis (v_yarn_xc, v_yarn_yc). ``coefficient`` is a
-    number or an equal-style LAMMPS expression, in N per m of radius. Returns the fix IDs."""
+    number or an equal-style LAMMPS expression, in N per m of radius."""
     k = coefficient
     sim.engine.command(f"""
         variable {prefix}_top_fx atom -({k})*(y-v_yarn_yc)
@@ -48,7 +48,6 @@ def orthoradial_fixes(sim, prefix: str, top: str, bottom: str, coefficient: str)
         fix {prefix}_top {top} addforce v_{prefix}_top_fx v_{prefix}_top_fy 0
         fix {prefix}_bottom {bottom} addforce v_{prefix}_bottom_fx v_{prefix}_bottom_fy 0
     """)
-    return [f"{prefix}_top", f"{prefix}_bottom"]
 
 
 def pulled_ends_from_axis(sim) -> tuple[list[int], np.ndarray]:
@@ -64,6 +63,13 @@ def pulled_ends_from_axis(sim) -> tuple[list[int], np.ndarray]:
 def twisted(sim) -> bool:
     """False for an untwisted yarn: it gets no orthoradial forces (and pays for no variables)."""
     return sim.config.protocol.twist_turns > 0
+
+
+def free_end_shear(sim) -> None:
+    """s = t_0 r theta / L on the free ends (brush A's top ends, brush B's bottom ends), as
+    after the twist: every hold but ``shear`` keeps it there."""
+    if twisted(sim):
+        orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
 
 
 def shear_coefficient(sim) -> float:
@@ -82,7 +88,7 @@ class TwistHold:
 
     name = ""
 
-    def apply(self, sim) -> list[str]:
+    def apply(self, sim) -> None:
         raise NotImplementedError
 
 
@@ -92,9 +98,8 @@ class EndShear(TwistHold):
     name = "shear"
 
     def apply(self, sim):
-        if not twisted(sim):
-            return []
-        return orthoradial_fixes(sim, "twist", "top_ends", "bottom_ends", f"{shear_coefficient(sim):.10g}")
+        if twisted(sim):
+            orthoradial_fixes(sim, "twist", "top_ends", "bottom_ends", f"{shear_coefficient(sim):.10g}")
 
 
 class TensionShear(TwistHold):
@@ -116,19 +121,18 @@ class TensionShear(TwistHold):
 
     def apply(self, sim):
         if not twisted(sim):
-            return []
+            return
         k0 = shear_coefficient(sim)
         t0 = sim.beads.stretching_tension
-        free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{k0:.10g}")
+        free_end_shear(sim)
         if self.lever is None:
             ids, xy = pulled_ends_from_axis(sim)
             self.lever = {i: float(r) for i, r in zip(ids, np.hypot(xy[:, 0], xy[:, 1]))}
         sim.engine.command("fix pulled_lever all property/atom d_pulled_lever")
         sim.engine.command("\n".join(f"set atom {i} d_pulled_lever {r:.17g}" for i, r in self.lever.items()))
-        pulled = orthoradial_fixes(sim, "pulled_twist", "top_B", "bottom_A",
-                                   f"{k0:.10g}*(1+v_extra_tension/{t0:.10g})*d_pulled_lever"
-                                   f"/(sqrt((x-v_yarn_xc)^2+(y-v_yarn_yc)^2)+1e-12)")
-        return free + pulled
+        orthoradial_fixes(sim, "pulled_twist", "top_B", "bottom_A",
+                          f"{k0:.10g}*(1+v_extra_tension/{t0:.10g})*d_pulled_lever"
+                          f"/(sqrt((x-v_yarn_xc)^2+(y-v_yarn_yc)^2)+1e-12)")
 
 
 class Grips(TwistHold):
@@ -137,14 +141,12 @@ class Grips(TwistHold):
     name = "grips"
 
     def apply(self, sim):
-        free = (orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
-                if twisted(sim) else [])
+        free_end_shear(sim)
         sim.engine.command("""
             group pulled_ends union bottom_A top_B
             velocity pulled_ends set 0 0 NULL units box
             fix grip_xy pulled_ends setforce 0 0 NULL
         """)
-        return free + ["grip_xy"]
 
 
 class Azimuth(TwistHold):
@@ -160,8 +162,9 @@ class Azimuth(TwistHold):
 
     def apply(self, sim):
         if not twisted(sim):
-            return Grips().apply(sim)  # an untwisted yarn: nothing to hold but the ends' place
-        free = orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
+            Grips().apply(sim)  # an untwisted yarn: nothing to hold but the ends' place
+            return
+        free_end_shear(sim)
         if self.phi0 is None:
             ids, xy = pulled_ends_from_axis(sim)
             phi = np.arctan2(xy[:, 1], xy[:, 0])
@@ -178,7 +181,6 @@ class Azimuth(TwistHold):
             variable azimuth_fy atom -{k:.10g}*v_azimuth_u*d_phi_cos
             fix azimuth pulled_ends addforce v_azimuth_fx v_azimuth_fy 0
         """)
-        return free + ["azimuth"]
 
 
 HOLDS: dict[str, type[TwistHold]] = {h.name: h for h in (EndShear, TensionShear, Grips, Azimuth)}
