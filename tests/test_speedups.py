@@ -118,3 +118,18 @@ def test_the_neighbour_skin_changes_the_rebuilds_not_the_amplification(pairs):
     assert builds[0.005] > 10 and builds[0.3] == 0
     assert ln[0.005] == pytest.approx(ref["ln_T_M_over_T0"], rel=1e-6)
     assert ln[0.3] == pytest.approx(ref["ln_T_M_over_T0"], rel=1e-6)
+
+
+def test_a_probe_with_a_lower_sliding_threshold_goes_back_sooner_and_the_slow_loading_decides(pairs, tmp_path):
+    """protocol.probe_sliding_factor = 1: the probe's brushes count as separated once half the
+    fibres slip faster than the probe's own creep speed, below where the default threshold
+    (10x) sees them separate; t_M is still the quasi-static loading's."""
+    ref = pairs["probe"]
+    early, _ = _run(tmp_path, "probe_factor_1", "numerics.contact_model=granular", "protocol.probe_sliding_factor=1")
+    first, ref_first = early["stages"]["separate"]["probes"][0], ref["stages"]["separate"]["probes"][0]
+    assert first["rate"] == 0.2
+    assert first["ln_t_separated"] < ref_first["ln_t_separated"] - 0.2
+    assert first["ln_t_separated"] > ref["ln_T_M_over_T0"]  # still above t_M: it is an upper bound
+    # measured: the same ln to 1e-11; the bound is one chunk of the quasi-static loading (0.01 in ln t)
+    assert early["ln_T_M_over_T0"] == pytest.approx(ref["ln_T_M_over_T0"], abs=0.01)
+    assert early["stages"]["separate"]["steps"] < ref["stages"]["separate"]["steps"]

@@ -266,6 +266,12 @@ class Protocol(_Section):
                                             "strained past 25 % make a step several times dearer); unset: only "
                                             "max_tension_ratio caps the probe", "", _positive, kind=float,
                                             optional=True)
+    probe_sliding_factor: float | None = _param(None, "force mode, 'probe' schedule: the probe's brushes "
+                                                "separate when half the fibres slip faster than this many times "
+                                                "the probe's creep speed (1: where the quasi-static loading's "
+                                                "fibres would slide at 10x theirs; the probe then goes back from "
+                                                "0.2 to 1.2 above t_M, where at 10 it overshoots by up to 3); "
+                                                "unset: sliding_factor", "", _positive, kind=float, optional=True)
 
 
 @dataclass(frozen=True)
@@ -307,7 +313,8 @@ class Numerics(_Section):
 #: out of a config's identity (its hash), so the folders of those campaigns keep their names.
 LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
                 "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1,
-                "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1}
+                "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1,
+                "protocol.probe_sliding_factor": None}
 
 SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

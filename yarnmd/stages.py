@@ -359,7 +359,11 @@ class ForceSeparation(Stage):
       first snapshot (t_0) needs no settling: it is the yarn the twist stage left.
       ``probe_max_strain`` (unset by default) sends the probe back, as at a separation,
       once the pulled fibres' strain prestrain t / t_0 passes it: the probe's last chunks,
-      far past t_M, cost the most (benchmarks/RESULTS.md).
+      far past t_M, cost the most (benchmarks/RESULTS.md). ``probe_sliding_factor`` (unset:
+      ``sliding_factor``) is the probe's own sliding threshold, in its creep speed: at 10
+      the probe sees its brushes separate 1.6 to 3 above t_M at N = 20 to 100, or never
+      below the cap; at 1, 0.2 to 1.2 above it. Where the probe goes back never decides
+      t_M, which the quasi-static loading from a yarn at rest finds; it sets the cost.
     """
 
     name = "separate"
@@ -484,7 +488,9 @@ class ForceSeparation(Stage):
             return self._settle(sim, speed, creep, row)
         if row["sliding_fraction"] >= 0.5 and self.t_half_sliding is None and self.phase == "quasi-static":
             self.t_half_sliding = t
-        if p.separation_criterion == "pull_out":
+        if self.phase == "probe" and p.probe_sliding_factor is not None:
+            separated = float(np.mean(speed > p.probe_sliding_factor * creep)) >= 0.5
+        elif p.separation_criterion == "pull_out":
             separated = row["median_slip"] >= p.separation_slip * sim.geometry.length
         else:
             separated = row["sliding_fraction"] >= 0.5
