@@ -268,10 +268,9 @@ class Protocol(_Section):
                                             optional=True)
     probe_sliding_factor: float | None = _param(None, "force mode, 'probe' schedule: the probe's brushes "
                                                 "separate when half the fibres slip faster than this many times "
-                                                "the probe's creep speed (1: where the quasi-static loading's "
-                                                "fibres would slide at 10x theirs; the probe then goes back from "
-                                                "0.2 to 1.2 above t_M, where at 10 it overshoots by up to 3); "
-                                                "unset: sliding_factor", "", _positive, kind=float, optional=True)
+                                                "the probe's creep speed (at 1 the probe goes back 0.1 to 1.6 "
+                                                "above t_M at N = 20 to 100, where at 10 it overshoots by 1.4 to "
+                                                "3 or reaches the cap); unset: sliding_factor", "", _positive, kind=float, optional=True)
 
 
 @dataclass(frozen=True)

@@ -361,8 +361,9 @@ class ForceSeparation(Stage):
       once the pulled fibres' strain prestrain t / t_0 passes it: the probe's last chunks,
       far past t_M, cost the most (benchmarks/RESULTS.md). ``probe_sliding_factor`` (unset:
       ``sliding_factor``) is the probe's own sliding threshold, in its creep speed: at 10
-      the probe sees its brushes separate 1.6 to 3 above t_M at N = 20 to 100, or never
-      below the cap; at 1, 0.2 to 1.2 above it. Where the probe goes back never decides
+      the probe sees its brushes separate 1.4 to 3 above t_M at N = 20 to 100, or not below
+      the cap; at 1, 0.1 to 1.6 above it (at N = 10 up to 0.35 below it, which costs a
+      longer quasi-static loading, not a wrong t_M). Where the probe goes back never decides
       t_M, which the quasi-static loading from a yarn at rest finds; it sets the cost.
     """
 
