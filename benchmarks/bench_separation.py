@@ -11,8 +11,8 @@ to a scratch folder, config.toml gets the overrides, and ``yarnmd run`` does the
 separation stage from the twisted yarn, as a campaign point would. The variants run in
 turn, repeat after repeat, so a change of the machine's load hits them alike. Reported
 side by side: the separation's wall time (median and every repeat), its steps, the
-neighbour-list builds (the history's ``neighbor_builds``), where the probe went back, and
-ln(T_M/T_0). A numerical knob such as the skin changes no force but may change the order
+neighbour-list builds (the history's ``neighbor_builds``), where the probe went back,
+ln(T_M/T_0), and (chunk_cost.py) the first repeat's wall time by phase and by ln t. A numerical knob such as the skin changes no force but may change the order
 in which LAMMPS sums the contact forces; ln(T_M/T_0) is then compared against the
 run-to-run scatter, not for equality. Nothing is asserted.
 """
@@ -27,6 +27,8 @@ import tempfile
 from pathlib import Path
 
 import pandas as pd
+
+import chunk_cost  # benchmarks/, next to this script
 
 KEEP = ("config.toml", "build.json", "state.json", "yarn.data", "in.yarn", "settings.lmp", "stretch.restart",
         "twist.restart", "history_stretch.csv", "history_twist.csv")
@@ -54,7 +56,8 @@ def one_separation(source: Path, overrides: list[str], ranks: int) -> dict:
         r = run(folder, quiet=True, ranks=ranks)
         history = pd.read_csv(folder / "history_separate.csv")
         sep = r["stages"]["separate"]
-        return {"wall_s": r["wall_time_s"]["separate"], "steps": r["steps"]["separate"],
+        chunks = chunk_cost.summary(folder)
+        return {"by_phase": chunks["by_phase"], "by_ln_t": chunks["by_ln_t"],"wall_s": r["wall_time_s"]["separate"], "steps": r["steps"]["separate"],
                 "neighbor_builds": int(history["neighbor_builds"].sum()), "ln_T_M_over_T0": r["ln_T_M_over_T0"],
                 "probes": [round(p["ln_t_separated"], 2) for p in sep["probes"]],
                 "quasi_static_start_ln_t": round(sep["quasi_static_start_ln_t"], 2)}
@@ -91,6 +94,7 @@ def main() -> None:
                      "repeats_wall_s": [round(r["wall_s"], 2) for r in rs], "steps": [r["steps"] for r in rs],
                      "neighbor_builds": [r["neighbor_builds"] for r in rs], "probes": rs[0]["probes"],
                      "quasi_static_start_ln_t": rs[0]["quasi_static_start_ln_t"],
+                     "chunks_of_first_repeat": {"by_phase": rs[0]["by_phase"], "by_ln_t": rs[0]["by_ln_t"]},
                      "ln_T_M_over_T0": [round(r["ln_T_M_over_T0"], 4) for r in rs],
                      f"speedup_vs_{first}": round(base / med, 3)})
     report = {"run_dir": str(args.run_dir), "ranks": args.np, "repeats": args.repeats, "variants": rows}
