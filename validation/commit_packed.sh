@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Commit the finished runs under a validation folder compressed: for every run folder with a
 # result.json (done or failed), its result.json, config.toml and run.done as they are, and
-# gzipped copies (name.gz, which yarnmd analyze reads) of its histories, end frames and end
-# bond dump; never restarts, data files or trajectories. Then the folder's own files.
+# gzipped copies (name.gz, which yarnmd analyze reads) of its histories, end frames, end
+# bond dump and LAMMPS log (benchmarks/chunk_cost.py reads its loop times); never restarts, data files or trajectories. Then the folder's own files.
 #   bash validation/commit_packed.sh validation/fig2c runs/points "message"
 set -euo pipefail
 cd "$1"
@@ -12,7 +12,7 @@ for run in "$2"/*/; do
   if git ls-files --error-unmatch "$run/result.json" > /dev/null 2>&1 && git diff --quiet -- "$run/result.json"; then
     continue
   fi
-  for f in "$run"history_*.csv "$run"twist_end.lammpstrj "$run"separate_end.lammpstrj "$run"separate_end_bonds.dump; do
+  for f in "$run"history_*.csv "$run"twist_end.lammpstrj "$run"separate_end.lammpstrj "$run"separate_end_bonds.dump "$run"log.lammps; do
     [ -f "$f" ] || continue
     [ -f "$f.gz" ] && [ "$f.gz" -nt "$f" ] || gzip -9 -n -c "$f" > "$f.gz"
     git add -f -- "$f.gz"
