@@ -7,7 +7,8 @@
 RUN_DIR holds a twisted yarn (its twist.restart and a state.json with the stretch and the
 twist done). A variant is NAME=OVERRIDES, the overrides ``section.key=value`` joined by
 commas (none: today's defaults). For each variant and repeat, RUN_DIR's files are copied
-to a scratch folder, config.toml gets the overrides, and ``yarnmd run`` does the whole
+to a scratch folder, config.toml gets the overrides (a neighbour skin is also written into
+settings.lmp, where the build put it), and ``yarnmd run`` does the whole
 separation stage from the twisted yarn, as a campaign point would. The variants run in
 turn, repeat after repeat, so a change of the machine's load hits them alike. Reported
 side by side: the separation's wall time (median and every repeat), its steps, the
@@ -34,6 +35,22 @@ KEEP = ("config.toml", "build.json", "state.json", "yarn.data", "in.yarn", "sett
         "twist.restart", "history_stretch.csv", "history_twist.csv")
 
 
+def rewrite_settings(folder: Path, cfg) -> None:
+    """settings.lmp (and build.json's bead constants) for ``cfg``, as ``yarnmd build`` writes them."""
+    from yarnmd.beads import BeadModel
+    from yarnmd.build import BUILD_FILE, DATA_FILE, SETTINGS_FILE
+    from yarnmd.geometry import build_geometry
+    from yarnmd.lammps_input import render_inputs
+
+    geometry = build_geometry(cfg.yarn, cfg.protocol.twist_turns)
+    beads = BeadModel.from_config(cfg)
+    _, settings = render_inputs(cfg, geometry, beads, DATA_FILE, SETTINGS_FILE)
+    (folder / SETTINGS_FILE).write_text(settings)
+    build = json.loads((folder / BUILD_FILE).read_text())
+    build["beads"] = beads.as_dict()
+    (folder / BUILD_FILE).write_text(json.dumps(build))
+
+
 def one_separation(source: Path, overrides: list[str], ranks: int) -> dict:
     from yarnmd.build import CONFIG_FILE
     from yarnmd.config import load_config
@@ -53,11 +70,14 @@ def one_separation(source: Path, overrides: list[str], ranks: int) -> dict:
         (folder / "state.json").write_text(json.dumps(state))
         cfg = load_config(folder / CONFIG_FILE, overrides)
         (folder / CONFIG_FILE).write_text(cfg.to_toml())
+        if any(o.startswith("numerics.neighbor_skin") for o in overrides):
+            # the skin is written into settings.lmp at build time (a restart does not keep it)
+            rewrite_settings(folder, cfg)
         r = run(folder, quiet=True, ranks=ranks)
         history = pd.read_csv(folder / "history_separate.csv")
         sep = r["stages"]["separate"]
         chunks = chunk_cost.summary(folder)
-        return {"by_phase": chunks["by_phase"], "by_ln_t": chunks["by_ln_t"],"wall_s": r["wall_time_s"]["separate"], "steps": r["steps"]["separate"],
+        return {"by_phase": chunks["by_phase"], "by_ln_t": chunks["by_ln_t"], "wall_s": r["wall_time_s"]["separate"], "steps": r["steps"]["separate"],
                 "neighbor_builds": int(history["neighbor_builds"].sum()), "ln_T_M_over_T0": r["ln_T_M_over_T0"],
                 "probes": [round(p["ln_t_separated"], 2) for p in sep["probes"]],
                 "quasi_static_start_ln_t": round(sep["quasi_static_start_ln_t"], 2)}
