@@ -120,6 +120,44 @@ def test_the_neighbour_skin_changes_the_rebuilds_not_the_amplification(pairs):
     assert ln[0.3] == pytest.approx(ref["ln_T_M_over_T0"], rel=1e-6)
 
 
+def test_a_chunk_counts_its_own_neighbour_builds_across_a_restart_snapshot(tmp_path):
+    """Engine.run's chunk_neighbor_builds: LAMMPS starts its count of builds again at a
+    write_restart (the probe writes one every 0.1 in ln t) and at a set-up, so a chunk's
+    builds are read around it. Before, they were differences of the running count, and a
+    probe chunk after a snapshot got minus the one before (-707, +707, ... at N = 40). A
+    hot Lennard-Jones fluid rebuilds every few steps; every chunk, after a snapshot or not,
+    counts its own, the same as a chunk without one within a few builds."""
+    from yarnmd.engine import Engine
+
+    engine = Engine(tmp_path)
+    engine.command("""
+        units lj
+        atom_style atomic
+        lattice fcc 0.8442
+        region box block 0 5 0 5 0 5
+        create_box 1 box
+        create_atoms 1 box
+        mass 1 1.0
+        velocity all create 3.0 87287
+        pair_style lj/cut 2.5
+        pair_coeff 1 1 1.0 1.0 2.5
+        neighbor 0.3 bin
+        neigh_modify every 1 delay 0 check yes
+        fix 1 all nve
+    """)
+    counts = []
+    engine.run(200, setup=True)
+    counts.append(engine.chunk_neighbor_builds)
+    for k in range(4):
+        if k % 2 == 0:
+            engine.command("write_restart snapshot.restart")
+        engine.run(200)
+        counts.append(engine.chunk_neighbor_builds)
+    engine.close()
+    assert min(counts) > 10, counts
+    assert max(counts) - min(counts) <= 0.2 * max(counts), counts
+
+
 def test_a_probe_with_a_lower_sliding_threshold_goes_back_sooner_and_the_slow_loading_decides(pairs, tmp_path):
     """protocol.probe_sliding_factor = 1: the probe's brushes count as separated once half the
     fibres slip faster than the probe's own creep speed, below where the default threshold

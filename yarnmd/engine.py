@@ -125,6 +125,7 @@ class Engine:
             args += ["-sf", "omp", "-pk", "omp", str(threads)]
         self.lmp = new_lammps(args)
         self.stage = "setup"
+        self.chunk_neighbor_builds = 0  # neighbour-list builds of the last run chunk
         self.rank = self.lmp.extract_setting("world_rank")
         self.nprocs = self.lmp.extract_setting("world_size")
         self.command("log log.lammps" + (" append" if log_append else ""))
@@ -176,7 +177,11 @@ class Engine:
         ``setup`` must be true for the first chunk after fixes or coefficients changed;
         later chunks skip LAMMPS's set-up and summary.
         """
+        # LAMMPS counts neighbour-list builds from its last set-up (a run with pre yes, or a
+        # write_restart, starts the count again), so the chunk's own builds are read around it
+        before = 0.0 if setup else self.thermo("nbuild")
         self.command(f"run {int(steps)} pre {'yes' if setup else 'no'} post no")
+        self.chunk_neighbor_builds = int(self.thermo("nbuild") - before)
 
     def gather(self, name: str, count: int = 1, integer: bool = False):
         """All atoms' values of per-atom property ``name`` on every rank, in atom-ID order."""

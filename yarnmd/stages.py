@@ -375,7 +375,6 @@ class ForceSeparation(Stage):
         self.z0 = sim.positions()[:, 2].copy()
         self.last_slips = np.zeros(sim.geometry.n_fibres)
         self.last_time = sim.engine.time
-        self.last_builds = 0
         self.phase = "probe" if p.loading_schedule == "probe" else "quasi-static"
         self.rate = p.probe_loading_rate if self.phase == "probe" else p.loading_rate
         self.ramp_time, self.ramp_ln = sim.engine.time, 0.0  # ln t = ramp_ln + rate (time - ramp_time)
@@ -432,7 +431,6 @@ class ForceSeparation(Stage):
         self.earlier_transits += self.transits(sim)
         self.earlier_steps += sim.engine.step - self.start_step
         sim.restart_engine(snap["path"], self)
-        self.last_builds = 0  # a new LAMMPS instance counts from zero
         self.start_time, self.start_step = sim.engine.time, sim.engine.step
         # The first snapshot is the yarn as the twist stage left it, the state a constant
         # schedule starts from: it needs no settling (and a frictionless yarn, which nothing
@@ -482,7 +480,7 @@ class ForceSeparation(Stage):
                "median_slip_speed": float(np.median(speed)), "creep_speed": creep,
                "sliding_fraction": float(np.mean(speed > p.sliding_factor * creep)),
                "broken_bonds": sim.broken_bonds(), "kinetic_energy": sim.engine.thermo("ke"),
-               "neighbor_builds": self._neighbor_builds(sim)}
+               "neighbor_builds": sim.engine.chunk_neighbor_builds}
         self.history.append(row)
         ln_t = math.log(t / t0)
         if self.phase == "settle":
@@ -520,14 +518,6 @@ class ForceSeparation(Stage):
                              f"(protocol.max_tension_ratio = {p.max_tension_ratio:g}); "
                              f"{row['sliding_fraction']:.0%} of fibres sliding")
         return False
-
-    def _neighbor_builds(self, sim) -> int:
-        """LAMMPS's neighbour-list builds during the last chunk (its count starts again at a
-        restart): at high tension the pulled fibres stretch fast, the lists are rebuilt
-        every few steps, and a chunk costs several times more (benchmarks/RESULTS.md)."""
-        total = int(sim.engine.thermo("nbuild"))
-        builds, self.last_builds = total - self.last_builds, total
-        return builds
 
     def _settle(self, sim, speed, creep, row) -> bool:
         """One chunk at the held tension after going back: start the quasi-static loading
