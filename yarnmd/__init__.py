@@ -25,7 +25,7 @@ Notebook use::
     result = yarnmd.run("my-yarn")
 """
 
-__version__ = "0.6.0"
+__version__ = "0.7.0"
 
 from .build import Build, build  # noqa: E402
 from .config import Config, load_config  # noqa: E402
