@@ -7,8 +7,8 @@
 RUN_DIR holds a twisted yarn (its twist.restart and a state.json with the stretch and the
 twist done). A variant is NAME=OVERRIDES, the overrides ``section.key=value`` joined by
 commas (none: today's defaults). For each variant and repeat, RUN_DIR's files are copied
-to a scratch folder, config.toml gets the overrides (a neighbour skin is also written into
-settings.lmp, where the build put it), and ``yarnmd run`` does the whole
+to a scratch folder, its build files are written again with the overrides (a neighbour
+skin lives in settings.lmp), and ``yarnmd run`` does the whole
 separation stage from the twisted yarn, as a campaign point would. The variants run in
 turn, repeat after repeat, so a change of the machine's load hits them alike. Reported
 side by side: the separation's wall time (median and every repeat), its steps, the
@@ -35,20 +35,14 @@ KEEP = ("config.toml", "build.json", "state.json", "yarn.data", "in.yarn", "sett
         "twist.restart", "history_stretch.csv", "history_twist.csv")
 
 
-def rewrite_settings(folder: Path, cfg) -> None:
-    """settings.lmp (and build.json's bead constants) for ``cfg``, as ``yarnmd build`` writes them."""
+def rewrite_build(folder: Path, cfg) -> None:
+    """The build files for ``cfg``, as ``yarnmd build`` writes them: a numerical knob such as
+    the neighbour skin lives in settings.lmp, which a restart does not replace."""
     from yarnmd.beads import BeadModel
-    from yarnmd.build import BUILD_FILE, DATA_FILE, SETTINGS_FILE
+    from yarnmd.build import write_build_files
     from yarnmd.geometry import build_geometry
-    from yarnmd.lammps_input import render_inputs
 
-    geometry = build_geometry(cfg.yarn, cfg.protocol.twist_turns)
-    beads = BeadModel.from_config(cfg)
-    _, settings = render_inputs(cfg, geometry, beads, DATA_FILE, SETTINGS_FILE)
-    (folder / SETTINGS_FILE).write_text(settings)
-    build = json.loads((folder / BUILD_FILE).read_text())
-    build["beads"] = beads.as_dict()
-    (folder / BUILD_FILE).write_text(json.dumps(build))
+    write_build_files(folder, cfg, build_geometry(cfg.yarn, cfg.protocol.twist_turns), BeadModel.from_config(cfg))
 
 
 def one_separation(source: Path, overrides: list[str], ranks: int) -> dict:
@@ -69,10 +63,7 @@ def one_separation(source: Path, overrides: list[str], ranks: int) -> dict:
         state["order"] = [name for name in state["order"] if name != "separate"]
         (folder / "state.json").write_text(json.dumps(state))
         cfg = load_config(folder / CONFIG_FILE, overrides)
-        (folder / CONFIG_FILE).write_text(cfg.to_toml())
-        if any(o.startswith("numerics.neighbor_skin") for o in overrides):
-            # the skin is written into settings.lmp at build time (a restart does not keep it)
-            rewrite_settings(folder, cfg)
+        rewrite_build(folder, cfg)
         r = run(folder, quiet=True, ranks=ranks)
         history = pd.read_csv(folder / "history_separate.csv")
         sep = r["stages"]["separate"]
