@@ -191,7 +191,11 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     row = {
         "run": str(folder), "yarnmd": result.get("versions", {}).get("yarnmd"),
         "fibres": "staple" if staple else "continuous", **_numerics_used(raw_config),
-        "separation": cfg.protocol.separation, "loading_rate": cfg.protocol.loading_rate, "N": n, "L": L, "R": R, "L_over_R": L / R,
+        "separation": cfg.protocol.separation, "loading_rate": cfg.protocol.loading_rate,
+        # the probe schedule's own settings (the probe's sliding threshold: sliding_factor when unset)
+        "probe_sliding_factor": cfg.protocol.probe_sliding_factor or cfg.protocol.sliding_factor,
+        "probe_max_strain": math.nan if cfg.protocol.probe_max_strain is None else cfg.protocol.probe_max_strain,
+        "N": n, "L": L, "R": R, "L_over_R": L / R,
         "L_over_R_nominal": cfg.yarn.yarn_length / cfg.yarn.radius,
         "packing_fraction_nominal": cfg.yarn.packing_fraction,
         "packing_fraction": n * (d / 2) ** 2 / R ** 2,  # N a^2 / R^2 with the measured R

@@ -6,7 +6,7 @@ Analyses every finished point under runs/points/ (yarnmd analyze into analysis/)
 writes summary.json and series_table.md: alpha per (N, mu_m) series from the twisted runs
 at the base loading rate (ln(T_M/T_0) = alpha mu_m theta^2 R / L, theta and R measured
 after the twist), against the paper's 0.85; the quasi-static check (half the loading rate
-at the largest twist of a series); zero twist and zero friction; a twisting-force ramp
+at the largest twist of a series, with the same probe settings); zero twist and zero friction; a twisting-force ramp
 against none; per series, the mu of eq. 5 measured on the sliding fibres and the
 correlation of slip with radius. Every number quoted in RESULTS.md comes from here.
 """
@@ -24,6 +24,7 @@ from yarnmd.analysis import PAPER_ALPHA, Analysis, fit_twist_law
 
 HERE = Path(__file__).resolve().parent
 BASE_RATE = 0.02
+PROBE = ["probe_sliding_factor", "probe_max_strain"]  # the probe schedule's own settings
 
 
 def main():
@@ -38,8 +39,27 @@ def main():
     ramped = table[table["twist_ramp_time"] > 0]
     stand_in = ramped.merge(at_once[key], on=key, how="left", indicator=True)["_merge"].eq("left_only").to_numpy()
     table = pd.concat([at_once, ramped[stand_in]])
+    table["probe_max_strain"] = table["probe_max_strain"].fillna(np.inf)  # unset: no cap
     base = table[np.isclose(table["loading_rate"], BASE_RATE) & np.isclose(table["L_over_R_nominal"], 60)
                  & (table["mu_m"] > 0) & np.isclose(table["packing_fraction_nominal"], 0.8)]
+    # A point run at the base rate with two sets of probe settings (N = 100, 3.02 turns: sweep_6
+    # with the default probe, sweep_12 with the rest of its series' cap and threshold) enters its
+    # series once, with the settings most of the series' points ran with; the other run is kept
+    # as a check of what the probe settings change.
+    point = ["twist_hold", "N", "mu_m", "theta_nominal"]
+    modal = base.groupby(["twist_hold", "N", "mu_m"])[PROBE].agg(lambda v: v.mode().iloc[0]).reset_index()
+    base = base.merge(modal, on=["twist_hold", "N", "mu_m"], suffixes=("", "_series"))
+    base["series_probe"] = np.all([np.isclose(base[c], base[c + "_series"]) for c in PROBE], axis=0)
+    repeated = base.duplicated(point, keep=False)
+    probe_checks = []
+    for _, other in base[repeated & ~base["series_probe"]].iterrows():
+        ref = base[repeated & base["series_probe"]].merge(pd.DataFrame([other[point]]), on=point).iloc[0]
+        probe_checks.append({"N": int(other["N"]), "mu_m": float(other["mu_m"]),
+                             "turns_nominal": float(other["theta_nominal"] / (2 * math.pi)), "H": float(ref["H"]),
+                             "probe": [{c: float(r[c]) for c in PROBE} for r in (ref, other)],
+                             "ln": [float(ref["ln_T_M_over_T0"]), float(other["ln_T_M_over_T0"])],
+                             "change": float(other["ln_T_M_over_T0"] / ref["ln_T_M_over_T0"] - 1)})
+    base = base[~repeated | base["series_probe"]]
     series = {}
     for (hold, n, mu), rows in base.groupby(["twist_hold", "N", "mu_m"]):
         if hold != "grips":  # the untwisted runs of each friction belong to every hold
@@ -58,11 +78,13 @@ def main():
     for (hold, n), rows in base.groupby(["twist_hold", "N"]):
         overall[f"{hold}: N={n}, all mu_m"] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
                                                "ln_max": float(rows["ln_T_M_over_T0"].max())}
-    # the quasi-static check: each slower run against the same point at the base rate
+    # the quasi-static check: each slower run against the same point at the base rate, run with
+    # the same probe settings (so that the loading rate is the one thing that differs)
     rate_checks = []
     for _, slow in table[table["loading_rate"] < BASE_RATE].iterrows():
         same = base[(base["twist_hold"] == slow["twist_hold"]) & (base["N"] == slow["N"]) & np.isclose(base["mu_m"], slow["mu_m"])
-                    & np.isclose(base["theta_nominal"], slow["theta_nominal"])]
+                    & np.isclose(base["theta_nominal"], slow["theta_nominal"])
+                    & np.all([np.isclose(base[c], slow[c]) for c in PROBE], axis=0)]
         if len(same):
             ref = same.iloc[0]
             rate_checks.append({"N": int(slow["N"]), "mu_m": float(slow["mu_m"]),
@@ -112,6 +134,7 @@ def main():
     untwisted = table[table["theta_nominal"] == 0][["N", "mu_m", "T_M_over_T0"]].to_dict("records")
     frictionless = table[table["mu_m"] == 0][["N", "theta_turns", "T_M_over_T0"]].to_dict("records")
     summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "rate_checks": rate_checks,
+               "probe_checks": probe_checks,
                "ramp_checks": ramp_checks, "n_trend": n_trend, "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
                "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
@@ -133,6 +156,13 @@ def main():
     for c in rate_checks:
         lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['H']:.2f} | "
                      f"{c['ln_base']:.3f} | {c['ln_slow']:.3f} | {c['change']:+.1%} |")
+    lines += ["", "| probe settings, same point and rate | H | ln, the series' settings | ln, the other | change |",
+              "|---|---|---|---|---|"]
+    for c in probe_checks:
+        ref, other = (f"threshold {p['probe_sliding_factor']:g}, cap " +
+                      ("none" if math.isinf(p["probe_max_strain"]) else f"{p['probe_max_strain']:g}") for p in c["probe"])
+        lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['H']:.2f} | "
+                     f"{c['ln'][0]:.3f} ({ref}) | {c['ln'][1]:.3f} ({other}) | {c['change']:+.1%} |")
     lines += ["", "| fig. 2(b): L/R | hold, N, mu_m | theta (rad) | H | ln(T_M/T_0) | eq. 2 | ln / H |",
               "|---|---|---|---|---|---|---|"]
     lines += [f"| {c['L_over_R']:.1f} | {c['twist_hold']}, {c['N']}, {c['mu_m']:g} | {c['theta']:.2f} | {c['H']:.2f} | "
