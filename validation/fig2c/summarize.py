@@ -23,7 +23,11 @@ import pandas as pd
 from yarnmd.analysis import PAPER_ALPHA, Analysis, fit_twist_law
 
 HERE = Path(__file__).resolve().parent
-BASE_RATE = 0.02
+BASE_RATE = 0.02  # per L/c
+# N = 100 is loaded at half of it: there, at 3.02 turns, half of 0.02 moved ln by -5.1 %
+# (sweep_12 against sweep_11), outside the 5 % of the quasi-static check. Its series at 0.02
+# is kept beside it.
+BASE_RATE_OF_N = {100: 0.01}
 PROBE = ["probe_sliding_factor", "probe_max_strain"]  # the probe schedule's own settings
 
 
@@ -40,15 +44,21 @@ def main():
     stand_in = ramped.merge(at_once[key], on=key, how="left", indicator=True)["_merge"].eq("left_only").to_numpy()
     table = pd.concat([at_once, ramped[stand_in]])
     table["probe_max_strain"] = table["probe_max_strain"].fillna(np.inf)  # unset: no cap
-    base = table[np.isclose(table["loading_rate"], BASE_RATE) & np.isclose(table["L_over_R_nominal"], 60)
-                 & (table["mu_m"] > 0) & np.isclose(table["packing_fraction_nominal"], 0.8)]
-    # A point run at the base rate with two sets of probe settings (N = 100, 3.02 turns: sweep_6
-    # with the default probe, sweep_12 with the rest of its series' cap and threshold) enters its
+    # The series: L/R = 60, phi = 0.8, with friction, at the base rate of their N and (where
+    # that is slower) at BASE_RATE too
+    table["base_rate"] = [BASE_RATE_OF_N.get(n, BASE_RATE) for n in table["N"]]
+    campaign = (np.isclose(table["L_over_R_nominal"], 60) & (table["mu_m"] > 0)
+                & np.isclose(table["packing_fraction_nominal"], 0.8))
+    base = table[campaign & (np.isclose(table["loading_rate"], table["base_rate"])
+                             | np.isclose(table["loading_rate"], BASE_RATE))]
+    # A point run at one rate with two sets of probe settings (N = 100, 3.02 turns: sweep_6 with
+    # the default probe, sweep_12 with the rest of its series' cap and threshold) enters its
     # series once, with the settings most of the series' points ran with; the other run is kept
     # as a check of what the probe settings change.
-    point = ["twist_hold", "N", "mu_m", "theta_nominal"]
-    modal = base.groupby(["twist_hold", "N", "mu_m"])[PROBE].agg(lambda v: v.mode().iloc[0]).reset_index()
-    base = base.merge(modal, on=["twist_hold", "N", "mu_m"], suffixes=("", "_series"))
+    group = ["twist_hold", "N", "mu_m", "loading_rate"]
+    point = group + ["theta_nominal"]
+    modal = base.groupby(group)[PROBE].agg(lambda v: v.mode().iloc[0]).reset_index()
+    base = base.merge(modal, on=group, suffixes=("", "_series"))
     base["series_probe"] = np.all([np.isclose(base[c], base[c + "_series"]) for c in PROBE], axis=0)
     repeated = base.duplicated(point, keep=False)
     probe_checks = []
@@ -56,42 +66,48 @@ def main():
         ref = base[repeated & base["series_probe"]].merge(pd.DataFrame([other[point]]), on=point).iloc[0]
         probe_checks.append({"N": int(other["N"]), "mu_m": float(other["mu_m"]),
                              "turns_nominal": float(other["theta_nominal"] / (2 * math.pi)), "H": float(ref["H"]),
+                             "loading_rate": float(other["loading_rate"]),
                              "probe": [{c: float(r[c]) for c in PROBE} for r in (ref, other)],
                              "ln": [float(ref["ln_T_M_over_T0"]), float(other["ln_T_M_over_T0"])],
                              "change": float(other["ln_T_M_over_T0"] / ref["ln_T_M_over_T0"] - 1)})
     base = base[~repeated | base["series_probe"]]
+
+    def label(hold, n, rate, mu=None):
+        at = "" if np.isclose(rate, BASE_RATE_OF_N.get(n, BASE_RATE)) else f", at {rate:g} per L/c"
+        return f"{hold}: N={n}, " + ("all mu_m" if mu is None else f"mu_m={mu:g}") + at
+
     series = {}
-    for (hold, n, mu), rows in base.groupby(["twist_hold", "N", "mu_m"]):
+    for (hold, n, mu, rate), rows in base.groupby(group):
         if hold != "grips":  # the untwisted runs of each friction belong to every hold
             rows = pd.concat([rows, base[(base["twist_hold"] == "grips") & (base["N"] == n) & (base["mu_m"] == mu)
-                                         & (base["theta_nominal"] == 0)]])
+                                         & np.isclose(base["loading_rate"], rate) & (base["theta_nominal"] == 0)]])
         fit = fit_twist_law(rows)
         twisted = rows[rows["theta_nominal"] > 0]
-        series[f"{hold}: N={n}, mu_m={mu:g}"] = {**fit.as_dict(), "points": len(rows),
-                                                  "H_max": float(rows["H"].max()),
-                                                  "ln_max": float(rows["ln_T_M_over_T0"].max()),
-                                                  # eq. 5 measured on the sliding half of the fibres
-                                                  "mu_eq5_sliding_over_mu_m": float(
-                                                      (twisted["mu_eq5_sliding"] / mu).median()),
-                                                  "slip_r_correlation": float(twisted["slip_r_correlation"].median())}
+        series[label(hold, n, rate, mu)] = {**fit.as_dict(), "points": len(rows), "loading_rate": float(rate),
+                                            "H_max": float(rows["H"].max()),
+                                            "ln_max": float(rows["ln_T_M_over_T0"].max()),
+                                            # eq. 5 measured on the sliding half of the fibres
+                                            "mu_eq5_sliding_over_mu_m": float(
+                                                (twisted["mu_eq5_sliding"] / mu).median()),
+                                            "slip_r_correlation": float(twisted["slip_r_correlation"].median())}
     overall = {}  # every friction together, per hold and N
-    for (hold, n), rows in base.groupby(["twist_hold", "N"]):
-        overall[f"{hold}: N={n}, all mu_m"] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
-                                               "ln_max": float(rows["ln_T_M_over_T0"].max())}
-    # the quasi-static check: each slower run against the same point at the base rate, run with
-    # the same probe settings (so that the loading rate is the one thing that differs)
-    rate_checks = []
-    for _, slow in table[table["loading_rate"] < BASE_RATE].iterrows():
-        same = base[(base["twist_hold"] == slow["twist_hold"]) & (base["N"] == slow["N"]) & np.isclose(base["mu_m"], slow["mu_m"])
-                    & np.isclose(base["theta_nominal"], slow["theta_nominal"])
-                    & np.all([np.isclose(base[c], slow[c]) for c in PROBE], axis=0)]
-        if len(same):
-            ref = same.iloc[0]
-            rate_checks.append({"N": int(slow["N"]), "mu_m": float(slow["mu_m"]),
-                                "turns_nominal": float(slow["theta_nominal"] / (2 * math.pi)), "H": float(ref["H"]),
-                                "loading_rate": float(slow["loading_rate"]),
-                                "ln_base": float(ref["ln_T_M_over_T0"]), "ln_slow": float(slow["ln_T_M_over_T0"]),
-                                "change": float(slow["ln_T_M_over_T0"] / ref["ln_T_M_over_T0"] - 1)})
+    for (hold, n, rate), rows in base.groupby(["twist_hold", "N", "loading_rate"]):
+        overall[label(hold, n, rate)] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
+                                         "ln_max": float(rows["ln_T_M_over_T0"].max())}
+    # the quasi-static check: every run against the same point (same probe settings, so that the
+    # loading rate is the one thing that differs) at twice its rate
+    same_point = ["twist_hold", "N", "mu_m", "theta_nominal", "L_over_R_nominal", "packing_fraction_nominal",
+                  "twist_ramp_time", "loading_schedule", "prestrain", "contact_model", "separation_criterion",
+                  "separation_damping"] + PROBE
+    runs = table.assign(doubled=2 * table["loading_rate"])
+    pairs = runs.merge(runs, left_on=same_point + ["doubled"], right_on=same_point + ["loading_rate"],
+                       suffixes=("_slow", "_fast"))
+    rate_checks = [{"N": int(c["N"]), "mu_m": float(c["mu_m"]), "turns_nominal": float(c["theta_nominal"] / (2 * math.pi)),
+                    "H": float(c["H_fast"]), "loading_rate": float(c["loading_rate_slow"]),
+                    "base_rate": float(c["base_rate_fast"]), "ln_fast": float(c["ln_T_M_over_T0_fast"]),
+                    "ln_slow": float(c["ln_T_M_over_T0_slow"]),
+                    "change": float(c["ln_T_M_over_T0_slow"] / c["ln_T_M_over_T0_fast"] - 1)}
+                   for _, c in pairs.sort_values(["N", "mu_m", "loading_rate_slow"]).iterrows()]
     # fig. 2(b): one twist at several lengths; ln = alpha mu_m theta^2 R / L predicts ln * L / R constant
     lengths = []
     for (hold, n, mu, theta), rows in table[table["theta_nominal"] > 0].groupby(
@@ -152,10 +168,13 @@ def main():
               "contact forces / own confinement, 0.7 < r/R < 0.85 |", "|---|---|---|---|---|---|---|"]
     lines += [f"| {c['N']} | {c['n_twisted']} | {c['alpha']:.3f} | {c['alpha_stderr']:.3f} | {c['alpha_over_paper']:.0%} | "
               f"{c['mu_eq5_sliding_over_mu_m']:.2f} | {c['confinement_0.7_0.85']:.2f} |" for c in sorted(n_trend, key=lambda c: c["N"])]
-    lines += ["", "| quasi-static check | H | ln at rate 0.02 | ln at half the rate | change |", "|---|---|---|---|---|"]
+    lines += ["", "| quasi-static check | H | rates (per L/c) | ln at the faster | ln at half of it | change |",
+              "|---|---|---|---|---|---|"]
     for c in rate_checks:
+        base_mark = " (the series' base rate)" if np.isclose(2 * c["loading_rate"], c["base_rate"]) else ""
         lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['H']:.2f} | "
-                     f"{c['ln_base']:.3f} | {c['ln_slow']:.3f} | {c['change']:+.1%} |")
+                     f"{2 * c['loading_rate']:g}{base_mark} and {c['loading_rate']:g} | "
+                     f"{c['ln_fast']:.3f} | {c['ln_slow']:.3f} | {c['change']:+.1%} |")
     lines += ["", "| probe settings, same point and rate | H | ln, the series' settings | ln, the other | change |",
               "|---|---|---|---|---|"]
     for c in probe_checks:
