@@ -4,11 +4,13 @@
 
 Analyses every finished point under runs/points/ (yarnmd analyze into analysis/), then
 writes summary.json and series_table.md: alpha per (N, mu_m) series from the twisted runs
-at the base loading rate (ln(T_M/T_0) = alpha mu_m theta^2 R / L, theta and R measured
-after the twist), against the paper's 0.85; the quasi-static check (half the loading rate
-at the largest twist of a series, with the same probe settings); zero twist and zero friction; a twisting-force ramp
-against none; per series, the mu of eq. 5 measured on the sliding fibres and the
-correlation of slip with radius. Every number quoted in RESULTS.md comes from here.
+at the base loading rate of their N (BASE_RATE; N = 100 at half of it, with its series at
+BASE_RATE beside it), ln(T_M/T_0) = alpha mu_m theta^2 R / L with theta and R measured after
+the twist, against the paper's 0.85; the quasi-static check (every run against the same
+point, with the same probe settings, at twice its rate); a point run with two sets of probe
+settings; zero twist and zero friction; a twisting-force ramp against none; per series, the
+mu of eq. 5 measured on the sliding fibres and the correlation of slip with radius. Every
+number quoted in RESULTS.md comes from here.
 """
 
 from __future__ import annotations
