@@ -31,8 +31,7 @@ import pandas as pd
 
 import chunk_cost  # benchmarks/, next to this script
 
-KEEP = ("config.toml", "build.json", "state.json", "yarn.data", "in.yarn", "settings.lmp", "stretch.restart",
-        "twist.restart", "history_stretch.csv", "history_twist.csv")
+BUILD = ("config.toml", "build.json", "yarn.data", "in.yarn", "settings.lmp")
 
 
 def rewrite_build(folder: Path, cfg) -> None:
@@ -48,20 +47,14 @@ def rewrite_build(folder: Path, cfg) -> None:
 def one_separation(source: Path, overrides: list[str], ranks: int) -> dict:
     from yarnmd.build import CONFIG_FILE
     from yarnmd.config import load_config
-    from yarnmd.simulation import run
+    from yarnmd.simulation import copy_stages, run
 
     folder = Path(tempfile.mkdtemp(prefix="bench-separation-"))
     try:
-        for name in KEEP:
-            if (source / name).exists():
-                shutil.copy2(source / name, folder / name)
-        state = json.loads((folder / "state.json").read_text())
-        if "twist" not in state["stages"]:
-            raise SystemExit(f"{source}: its twist stage is not done")
-        # a finished run's folder will do: its separation is forgotten in the copy
-        state["stages"].pop("separate", None)
-        state["order"] = [name for name in state["order"] if name != "separate"]
-        (folder / "state.json").write_text(json.dumps(state))
+        for name in BUILD:
+            shutil.copy2(source / name, folder / name)
+        # a finished run's folder will do: its separation is left out of the copy
+        copy_stages(source, folder, ("stretch", "twist"))
         cfg = load_config(folder / CONFIG_FILE, overrides)
         rewrite_build(folder, cfg)
         r = run(folder, quiet=True, ranks=ranks)

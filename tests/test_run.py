@@ -13,7 +13,7 @@ import pytest
 from yarnmd.build import build
 from yarnmd.config import load_config
 from yarnmd.errors import YarnmdError
-from yarnmd.simulation import RESULT_FILE, STATE_FILE, FolderLock, run
+from yarnmd.simulation import RESULT_FILE, STATE_FILE, FolderLock, copy_stages, run
 
 pytestmark = pytest.mark.lammps
 
@@ -27,9 +27,14 @@ def _run(tmp_path, name, *overrides):
 
 
 @pytest.fixture(scope="module")
-def twisted_runs(tmp_path_factory):
+def twisted_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("twisted")
+
+
+@pytest.fixture(scope="module")
+def twisted_runs(twisted_dir):
     """One turn of nominal twist: frozen beads (the default), rotating beads, and no friction."""
-    tmp = tmp_path_factory.mktemp("twisted")
+    tmp = twisted_dir
     return {
         "frozen": _run(tmp, "frozen", "protocol.twist_turns=1"),
         "rolling": _run(tmp, "rolling", "protocol.twist_turns=1", "numerics.bead_rotation=free"),
@@ -95,6 +100,30 @@ def test_a_run_killed_during_a_stage_resumes_from_the_last_stage_and_agrees(tmp_
     assert resumed["stages"]["stretch"]["steps"] == stretch_steps
     assert resumed["T_M_over_T0"] == pytest.approx(reference["T_M_over_T0"], rel=0.02)
     json.loads((b.directory / RESULT_FILE).read_text())  # complete, valid JSON
+
+
+def test_a_separation_seeded_with_copy_stages_starts_from_the_source_yarn(twisted_runs, twisted_dir, tmp_path):
+    # the frozen run's folder, a finished run: its separation is left out of the copy
+    source = twisted_dir / "frozen"
+    folder = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "copy").directory
+    copy_stages(source, folder, ("stretch", "twist"))
+    assert json.loads((folder / STATE_FILE).read_text())["order"] == ["stretch", "twist"]
+    with pytest.raises(YarnmdError, match="has a state.json already; nothing copied"):
+        copy_stages(source, folder, ("stretch", "twist"))
+    r = run(folder, quiet=True)
+    frozen = twisted_runs["frozen"]
+    # the twist was not redone, and the same separation of the same yarn gives the same T_M
+    assert r["stages"]["twist"] == frozen["stages"]["twist"]
+    assert r["theta"] == frozen["theta"]
+    assert r["T_M_over_T0"] == pytest.approx(frozen["T_M_over_T0"], rel=1e-6)
+
+
+def test_copy_stages_refuses_a_source_whose_stages_are_not_done(tmp_path):
+    source = build(load_config(overrides=TINY), tmp_path / "unrun").directory
+    folder = build(load_config(overrides=TINY), tmp_path / "copy").directory
+    with pytest.raises(YarnmdError, match="has not finished stretch, twist first .its stages: none.; nothing copied"):
+        copy_stages(source, folder, ("stretch", "twist"))
+    assert not (folder / STATE_FILE).exists()
 
 
 def test_a_run_folder_with_a_space_and_a_non_ascii_letter_runs(tmp_path, monkeypatch):

@@ -133,6 +133,36 @@ class RunState:
             atomic_write_json(self.path, self.data)
 
 
+def stage_files(stage: str) -> tuple[str, ...]:
+    """The files a finished ``stage`` leaves in its run folder (its trajectory aside)."""
+    return (f"{stage}.restart", f"history_{stage}.csv", f"{stage}_end.lammpstrj", f"{stage}_end_bonds.dump")
+
+
+def copy_stages(source: Path, folder: Path, stages: tuple[str, ...]) -> None:
+    """Seed run folder ``folder`` with the first finished ``stages`` of run folder ``source``.
+
+    Copies those stages' files and their part of state.json, so ``yarnmd run`` in ``folder``
+    resumes after them; a later stage (one whose config differs, a loading rate) then starts
+    from exactly the yarn ``source`` had. ``folder`` must have no state.json yet; RunFolderError
+    if it has one, or if ``source`` has not finished ``stages``, in that order, first.
+    """
+    import shutil
+
+    source, folder = Path(source), Path(folder)
+    if (folder / STATE_FILE).exists():
+        raise RunFolderError(f"copy: {str(folder)!r} has a state.json already; nothing copied")
+    state = RunState(source, write=False).data
+    if state["order"][:len(stages)] != list(stages):
+        raise RunFolderError(f"copy: {str(source)!r} has not finished {', '.join(stages)} first "
+                             f"(its stages: {', '.join(state['order']) or 'none'}); nothing copied")
+    for stage in stages:
+        for name in stage_files(stage):
+            if (source / name).exists():
+                shutil.copy2(source / name, folder / name)
+    copied = {**state, "stages": {s: state["stages"][s] for s in stages}, "order": list(stages)}
+    atomic_write_json(folder / STATE_FILE, copied)
+
+
 class Progress:
     """A progress bar (tqdm) on a terminal, silent otherwise; rank 0 only."""
 

@@ -4,19 +4,18 @@
 
 Builds NAME of SWEEP if it is not built yet, checks that its yarn.data and settings.lmp are
 those of FROM_FOLDER (the same yarn, the same system settings; only the yarnmd version in the
-header may differ) and that FROM_FOLDER's stretch and twist are done, then copies those stages'
-files and their part of state.json. The copied point then runs only its separation, which is
+header may differ), then copies FROM_FOLDER's finished stretch and twist
+(`yarnmd.simulation.copy_stages`). The copied point then runs only its separation, which is
 the stage its config changes (the loading rate); `yarnmd run` resumes it as any other.
 """
 
 from __future__ import annotations
 
-import json
-import shutil
 import sys
 from pathlib import Path
 
 from yarnmd.build import build
+from yarnmd.simulation import RunFolderError, copy_stages
 from yarnmd.sweep import load_sweep
 
 STAGES = ("stretch", "twist")
@@ -36,16 +35,10 @@ def main(sweep_file: str, name: str, source: str) -> None:
     for f in ("yarn.data", "settings.lmp"):
         if body(folder / f) != body(source / f):
             sys.exit(f"{folder / f} differs from {source / f}: not the same yarn; nothing copied")
-    state = json.loads((source / "state.json").read_text())
-    if state["order"][:len(STAGES)] != list(STAGES):
-        sys.exit(f"{source}: its stretch and twist are not done ({state['order']}); nothing copied")
-    for stage in STAGES:
-        for f in (f"{stage}.restart", f"history_{stage}.csv", f"{stage}_end.lammpstrj", f"{stage}_end_bonds.dump"):
-            if (source / f).exists():
-                shutil.copy2(source / f, folder / f)
-    copied = {"stages": {s: state["stages"][s] for s in STAGES}, "order": list(STAGES),
-              **{k: v for k, v in state.items() if k not in ("stages", "order")}}
-    (folder / "state.json").write_text(json.dumps(copied, indent=2) + "\n")
+    try:
+        copy_stages(source, folder, STAGES)
+    except RunFolderError as exc:
+        sys.exit(str(exc))
     print(f"{folder}: stretch and twist copied from {source}")
 
 
