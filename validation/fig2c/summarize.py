@@ -55,13 +55,14 @@ def main():
                              | np.isclose(table["loading_rate"], BASE_RATE))]
     # A point run at one rate with two sets of probe settings (N = 100, 3.02 turns: sweep_6 with
     # the default probe, sweep_12 with the rest of its series' cap and threshold) enters its
-    # series once, with the settings most of the series' points ran with; the other run is kept
+    # series once, with the set of settings most of the series' points ran with; the other run is kept
     # as a check of what the probe settings change.
     group = ["twist_hold", "N", "mu_m", "loading_rate"]
     point = group + ["theta_nominal"]
-    modal = base.groupby(group)[PROBE].agg(lambda v: v.mode().iloc[0]).reset_index()
+    base["probe"] = list(zip(*(base[c] for c in PROBE)))  # the whole set, so the mode is one a run used
+    modal = base.groupby(group)["probe"].agg(lambda v: v.mode().iloc[0]).reset_index()
     base = base.merge(modal, on=group, suffixes=("", "_series"))
-    base["series_probe"] = np.all([np.isclose(base[c], base[c + "_series"]) for c in PROBE], axis=0)
+    base["series_probe"] = base["probe"] == base["probe_series"]
     repeated = base.duplicated(point, keep=False)
     probe_checks = []
     for _, other in base[repeated & ~base["series_probe"]].iterrows():
