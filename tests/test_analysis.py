@@ -5,6 +5,7 @@ import math
 import shutil
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pandas as pd
@@ -151,6 +152,17 @@ def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipp
     report = (out / "report.md").read_text()
     assert "verdict: cannot tell" in report  # one twisted run is not a twist law
     assert "![fig2c_collapse](fig2c_collapse.png)" in report
+
+
+@pytest.mark.lammps
+def test_the_same_runs_give_the_same_figure_bytes(runs, tmp_path):
+    # a committed figure changes only when what it shows does
+    first, second = Analysis([runs / "runs" / "twisted"]).compute(), Analysis([runs / "runs" / "twisted"]).compute()
+    first.write(tmp_path / "a")
+    time.sleep(1.1)  # a creation date in the PDF would differ
+    second.write(tmp_path / "b")
+    for name in ("fig2c_collapse.pdf", "fig2c_collapse.png", "fig2g_yarn.pdf"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
 
 
 @pytest.mark.lammps

@@ -178,11 +178,13 @@ def plot_tension_exponents(exponents, ax=None):
 
 
 def save(ax, path: Path) -> list[Path]:
-    """Save the figure of ``ax`` as PNG (300 dpi) and PDF; returns the paths."""
+    """Save the figure of ``ax`` as PNG (300 dpi) and PDF; returns the paths. The PDF has no
+    creation date, so the same runs give the same bytes (a committed figure changes only
+    when what it shows does)."""
     fig = ax.figure
     paths = [path.with_suffix(".png"), path.with_suffix(".pdf")]
     fig.savefig(paths[0], dpi=300)
-    fig.savefig(paths[1])
+    fig.savefig(paths[1], metadata={"CreationDate": None})
     import matplotlib.pyplot as plt
 
     plt.close(fig)
