@@ -30,8 +30,6 @@ def main(sweep_file: str, name: str, source: str) -> None:
     folder, source = sweep.points_dir / name, Path(source)
     if not (folder / "config.toml").exists():
         build(sweep.point(name).config, folder)
-    if (folder / "state.json").exists():
-        sys.exit(f"{folder}: has a state.json already; nothing copied")
     for f in ("yarn.data", "settings.lmp"):
         if body(folder / f) != body(source / f):
             sys.exit(f"{folder / f} differs from {source / f}: not the same yarn; nothing copied")
