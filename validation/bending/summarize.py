@@ -3,8 +3,10 @@ and a solid rod's bending stiffness. Does bending matter, as the paper claims it
 
     python validation/bending/summarize.py
 
-Reads every finished point under runs/points/; per nominal twist, sets ln(T_M/T_0) with
-bending beside the one without. The bending length l_B = sqrt(B / t_0) against the
+Reads every finished point under runs/points/ (sweep.toml: the end shear fixed, the
+protocol of the time) and runs_grips/points/ (sweep_grips.toml: the twist held by grips,
+today's default); per twist hold and nominal twist, sets ln(T_M/T_0) with bending beside
+the one without. The bending length l_B = sqrt(B / t_0) against the
 reduced pitch p = L / theta says how much bending should matter (the normal force of a
 helix from bending over the one from tension is about (l_B / p)^2). Writes table.md,
 summary.csv and fig_bending.png/.pdf.
@@ -28,27 +30,30 @@ from yarnmd.sweep import point_results  # noqa: E402
 HERE = Path(__file__).resolve().parent
 
 
+ROOTS = ("runs", "runs_grips")
+
+
 def read_points() -> pd.DataFrame:
     rows = []
-    for r in point_results(HERE / "runs"):
+    for r in (r for root in ROOTS for r in point_results(HERE / root)):
         cfg = r["config"]
         B = cfg["material"].get("bending_stiffness", 0.0)
         p = r["L"] / r["theta"] if r["theta"] > 1e-9 else math.inf
-        rows.append({"point": r["point"], "B": B, "turns_nominal": cfg["protocol"]["twist_turns"],
+        rows.append({"point": r["point"], "hold": cfg["protocol"].get("twist_hold", "shear"), "B": B, "turns_nominal": cfg["protocol"]["twist_turns"],
                      "theta_turns": r["theta_turns"], "gamma": r["gamma"], "H": r["H"],
                      "T_M_over_T0": r["T_M_over_T0"], "ln": r["ln_T_M_over_T0"],
                      "eq6b_ln": math.log(r["eq6b_T_M_over_T0"]),
                      "lB_over_p": math.sqrt(B / r["t0"]) / p,
                      "wall_time_s": sum(v or 0 for v in r["wall_time_s"].values())})
-    return pd.DataFrame(rows).sort_values(["B", "turns_nominal"])
+    return pd.DataFrame(rows).sort_values(["hold", "B", "turns_nominal"])
 
 
 def comparison(t: pd.DataFrame) -> pd.DataFrame:
-    """One row per nominal twist: ln(T_M/T_0) at each B and its change from B = 0."""
-    base = t[t.B == 0].set_index("turns_nominal")
+    """One row per twist hold and nominal twist: ln(T_M/T_0) at each B and its change from B = 0."""
     out = []
-    for turns, rows in t.groupby("turns_nominal"):
-        row = {"turns (nominal)": turns}
+    for (hold, turns), rows in t.groupby(["hold", "turns_nominal"]):
+        base = t[(t.B == 0) & (t.hold == hold)].set_index("turns_nominal")
+        row = {"twist hold": hold, "turns (nominal)": turns}
         for _, r in rows.iterrows():
             key = "B = 0" if r.B == 0 else f"B = {r.B:g}"
             row[f"theta (turns), {key}"] = r.theta_turns
@@ -56,15 +61,19 @@ def comparison(t: pd.DataFrame) -> pd.DataFrame:
             if r.B and turns in base.index and base.loc[turns, "ln"] > 0.05:
                 row[f"change, {key}"] = f"{r.ln / base.loc[turns, 'ln'] - 1:+.1%}"
                 row[f"l_B/p, {key}"] = r.lB_over_p
+                if r.H <= base.H.max():  # against B = 0 at the same H (linear between its twists)
+                    row[f"change at the same H, {key}"] = f"{r.ln / np.interp(r.H, base.H, base.ln) - 1:+.1%}"
         out.append(row)
     return pd.DataFrame(out)
 
 
 def figure(t: pd.DataFrame) -> None:
     fig, ax = plt.subplots(figsize=(4.2, 3.0), constrained_layout=True)
-    for (B, rows), m in zip(t.groupby("B"), "os^"):
-        label = "no bending" if B == 0 else f"B = {B:g} N m$^2$"
-        ax.plot(rows.H, rows.ln, m, label=label, mfc="none" if B else None)
+    for (hold, colour) in (("shear", "tab:grey"), ("grips", "tab:blue")):
+        for B, m in zip(sorted(t.B.unique()), "os^"):
+            rows = t[(t.hold == hold) & (t.B == B)]
+            label = ("no bending" if B == 0 else f"B = {B:g} N m$^2$") + f", {hold}"
+            ax.plot(rows.H, rows.ln, m, color=colour, label=label, mfc="none" if B else None)
     h = np.linspace(0, max(1.0, t.H.max() * 1.1), 200)
     ax.plot(h, np.log(model.amplification_continuous(h)), "k-", lw=1, label="eq. 6b")
     ax.plot(h, np.log(model.amplification_eq2(h)), "k--", lw=1, label="eq. 2")
@@ -77,7 +86,7 @@ def figure(t: pd.DataFrame) -> None:
 
 def main() -> None:
     t = read_points()
-    cols = ["B", "theta_turns", "gamma", "H", "T_M_over_T0", "ln", "eq6b_ln", "lB_over_p", "wall_time_s"]
+    cols = ["hold", "B", "theta_turns", "gamma", "H", "T_M_over_T0", "ln", "eq6b_ln", "lB_over_p", "wall_time_s"]
     text = ("# Bending stiffness: the runs\n\n" + t[cols].to_markdown(index=False, floatfmt=".3g") +
             "\n\n## ln(T_M/T_0) with and without bending, per nominal twist\n\n" +
             comparison(t).to_markdown(index=False, floatfmt=".3g") + "\n")
