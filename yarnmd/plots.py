@@ -177,13 +177,15 @@ def plot_tension_exponents(exponents, ax=None):
     return ax
 
 
-def save(ax, path: Path) -> list[Path]:
-    """Save the figure of ``ax`` as PNG (300 dpi) and PDF; returns the paths. The PDF has no
-    creation date, so the same runs give the same bytes (a committed figure changes only
-    when what it shows does)."""
-    fig = ax.figure
+def save(ax, path: Path, dpi: int = 300) -> list[Path]:
+    """Save the figure of ``ax`` (an Axes or a Figure) as PNG (``dpi``) and PDF, and close it;
+    returns the paths. The PDF has no creation date, so the same runs give the same bytes (a
+    committed figure changes only when what it shows does)."""
+    from matplotlib.figure import Figure
+
+    fig = ax if isinstance(ax, Figure) else ax.figure
     paths = [path.with_suffix(".png"), path.with_suffix(".pdf")]
-    fig.savefig(paths[0], dpi=300)
+    fig.savefig(paths[0], dpi=dpi)
     fig.savefig(paths[1], metadata={"CreationDate": None})
     import matplotlib.pyplot as plt
 

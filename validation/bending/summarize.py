@@ -25,6 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from yarnmd import model  # noqa: E402
+from yarnmd.plots import save  # noqa: E402
 from yarnmd.sweep import point_results  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -80,8 +81,7 @@ def figure(t: pd.DataFrame) -> None:
     ax.set_xlabel("$\\mathcal{H} = \\mu\\theta^2 R/L$, $\\mu = 1.13\\,\\mu_m$")
     ax.set_ylabel("$\\ln(T_M/T_0)$")
     ax.legend(fontsize=6)
-    for ext in ("png", "pdf"):
-        fig.savefig(HERE / f"fig_bending.{ext}", dpi=200)
+    save(fig, HERE / "fig_bending", dpi=200)
 
 
 def main() -> None:

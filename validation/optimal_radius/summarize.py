@@ -23,6 +23,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from yarnmd import model  # noqa: E402
+from yarnmd.plots import save  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 
@@ -99,8 +100,7 @@ def main() -> None:
         values = [float(x) for x in row["other seeds, gamma = 0.28"].split(", ") if x != "-"]
         b.plot([row.R_mm] * len(values), values, "o", mfc="none", color="tab:blue")
     b.legend(fontsize=6)
-    for ext in ("png", "pdf"):
-        fig.savefig(HERE / f"fig_optimal_radius.{ext}", dpi=200)
+    save(fig, HERE / "fig_optimal_radius", dpi=200)
     print(text)
 
 

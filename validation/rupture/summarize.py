@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from yarnmd.model import amplification_continuous, inverse_amplification
+from yarnmd.plots import save
 from yarnmd.sweep import point_results
 
 matplotlib.use("Agg")
@@ -121,8 +122,7 @@ def plot(runs):
     ax.set_ylabel(r"$T_M/T_0$")
     ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1), frameon=False)
     fig.tight_layout()
-    for ext in ("png", "pdf"):
-        fig.savefig(HERE / f"fig1e_rupture.{ext}", dpi=200)
+    save(fig, HERE / "fig1e_rupture", dpi=200)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from yarnmd import model  # noqa: E402
+from yarnmd.plots import save  # noqa: E402
 from yarnmd.sweep import point_results  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -116,8 +117,7 @@ def figure(t: pd.DataFrame) -> None:
     ax.yaxis.set_minor_formatter(NullFormatter())
     ax.set_yticks([1, 2, 3, 5, 10])
     ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
-    for ext in ("png", "pdf"):
-        fig.savefig(HERE / f"fig4_staple.{ext}", dpi=200)
+    save(fig, HERE / "fig4_staple", dpi=200)
 
 
 def main() -> None:
