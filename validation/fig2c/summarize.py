@@ -30,6 +30,11 @@ BASE_RATE = 0.02  # per L/c
 # (sweep_12 against sweep_11), outside the 5 % of the quasi-static check. Its series at 0.02
 # is kept beside it.
 BASE_RATE_OF_N = {100: 0.01}
+# A series is also formed at a rate other than its N's base rate where it has at least
+# MIN_TWISTED twisted runs there: sweep_15 runs N = 20 and 40 at 0.01, so the trend in N
+# can be compared at one rate.
+COMMON_RATE = 0.01
+MIN_TWISTED = 3
 PROBE = ["probe_sliding_factor", "probe_max_strain"]  # the probe schedule's own settings
 
 
@@ -52,7 +57,8 @@ def main():
     campaign = (np.isclose(table["L_over_R_nominal"], 60) & (table["mu_m"] > 0)
                 & np.isclose(table["packing_fraction_nominal"], 0.8))
     base = table[campaign & (np.isclose(table["loading_rate"], table["base_rate"])
-                             | np.isclose(table["loading_rate"], BASE_RATE))]
+                             | np.isclose(table["loading_rate"], BASE_RATE)
+                             | np.isclose(table["loading_rate"], COMMON_RATE))]
     # A point run at one rate with two sets of probe settings (N = 100, 3.02 turns: sweep_6 with
     # the default probe, sweep_12 with the rest of its series' cap and threshold) enters its
     # series once, with the set of settings most of the series' points ran with; the other run is kept
@@ -79,6 +85,10 @@ def main():
         at = "" if np.isclose(rate, BASE_RATE_OF_N.get(n, BASE_RATE)) else f", at {rate:g} per L/c"
         return f"{hold}: N={n}, " + ("all mu_m" if mu is None else f"mu_m={mu:g}") + at
 
+    base = base.assign(usual=np.isclose(base["loading_rate"], base["base_rate"])
+                       | np.isclose(base["loading_rate"], BASE_RATE))
+    twisted_in_group = base.assign(twisted=base["theta_nominal"] > 0).groupby(group)["twisted"].transform("sum")
+    base = base[base["usual"] | (twisted_in_group >= MIN_TWISTED)]
     series = {}
     for (hold, n, mu, rate), rows in base.groupby(group):
         if hold != "grips":  # the untwisted runs of each friction belong to every hold
@@ -93,8 +103,8 @@ def main():
                                             "mu_eq5_sliding_over_mu_m": float(
                                                 (twisted["mu_eq5_sliding"] / mu).median()),
                                             "slip_r_correlation": float(twisted["slip_r_correlation"].median())}
-    overall = {}  # every friction together, per hold and N
-    for (hold, n, rate), rows in base.groupby(["twist_hold", "N", "loading_rate"]):
+    overall = {}  # every friction together, per hold and N, at the usual rates
+    for (hold, n, rate), rows in base[base["usual"]].groupby(["twist_hold", "N", "loading_rate"]):
         overall[label(hold, n, rate)] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
                                          "ln_max": float(rows["ln_T_M_over_T0"].max())}
     # the quasi-static check: every run against the same point (same probe settings, so that the
@@ -125,7 +135,8 @@ def main():
     packings = []
     for _, r in table[~np.isclose(table["packing_fraction_nominal"], 0.8)].iterrows():
         same = base[(base["twist_hold"] == r["twist_hold"]) & (base["N"] == r["N"]) & np.isclose(base["mu_m"], r["mu_m"])
-                    & np.isclose(base["theta_nominal"], r["theta_nominal"])]
+                    & np.isclose(base["theta_nominal"], r["theta_nominal"])
+                    & np.isclose(base["loading_rate"], r["loading_rate"])]
         for _, ref in same.iterrows():
             packings.append({"N": int(r["N"]), "mu_m": float(r["mu_m"]), "turns_nominal": float(r["theta_nominal"] / (2 * math.pi)),
                              "phi": [float(ref["packing_fraction"]), float(r["packing_fraction"])],
@@ -141,20 +152,31 @@ def main():
     contacts = pd.read_csv(HERE.parent / "twist_hold" / "contacts.csv")
     sliding_layer = contacts[(contacts["state"] == "twist") & contacts["run"].str.contains("friction=0.5")
                              & contacts["r_over_R"].between(0.7, 0.85)]
-    n_trend = []
-    for name, f in series.items():
-        if name.startswith("grips:") and name.endswith("mu_m=0.5"):
+    def trend(at_common_rate: bool) -> list[dict]:
+        """alpha against N at mu_m = 0.5: each N at its base rate, or every N at COMMON_RATE."""
+        out = []
+        for name, f in series.items():
+            if not (name.startswith("grips:") and ", mu_m=0.5" in name):
+                continue
             n = int(name.split("N=")[1].split(",")[0])
+            rate_ok = (np.isclose(f["loading_rate"], COMMON_RATE) if at_common_rate
+                       else np.isclose(f["loading_rate"], BASE_RATE_OF_N.get(n, BASE_RATE)))
+            if not rate_ok:
+                continue
             layer = sliding_layer[sliding_layer["N"] == n]["normal_over_own_confinement"]
-            n_trend.append({"N": n, "n_twisted": f["n_twisted"], "alpha": f["alpha"], "alpha_stderr": f["alpha_stderr"],
-                            "alpha_over_paper": f["alpha_over_paper"],
-                            "mu_eq5_sliding_over_mu_m": f["mu_eq5_sliding_over_mu_m"],
-                            "confinement_0.7_0.85": float(layer.median()) if len(layer) else float("nan")})
+            out.append({"N": n, "loading_rate": f["loading_rate"], "n_twisted": f["n_twisted"], "alpha": f["alpha"],
+                        "alpha_stderr": f["alpha_stderr"], "alpha_over_paper": f["alpha_over_paper"],
+                        "mu_eq5_sliding_over_mu_m": f["mu_eq5_sliding_over_mu_m"],
+                        "confinement_0.7_0.85": float(layer.median()) if len(layer) else float("nan")})
+        return sorted(out, key=lambda c: c["N"])
+
+    n_trend, n_trend_common_rate = trend(False), trend(True)
     untwisted = table[table["theta_nominal"] == 0][["N", "mu_m", "T_M_over_T0"]].to_dict("records")
     frictionless = table[table["mu_m"] == 0][["N", "theta_turns", "T_M_over_T0"]].to_dict("records")
     summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "rate_checks": rate_checks,
                "probe_checks": probe_checks,
-               "ramp_checks": ramp_checks, "n_trend": n_trend, "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
+               "ramp_checks": ramp_checks, "n_trend": n_trend,
+               "n_trend_common_rate": n_trend_common_rate, "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
                "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | "
@@ -167,10 +189,12 @@ def main():
         lines.append(f"| {name} | {f['n_twisted']} | {f['H_max']:.2f} | {f['ln_max']:.2f} | {f['alpha']:.3f} | "
                      f"{f['alpha_stderr']:.3f} | {f['alpha_over_paper']:.0%} | {f['rms_residual_eq2']:.2f} | "
                      f"{f['rms_residual_eq6b']:.2f} | {extra} |")
-    lines += ["", "| N (grips, mu_m = 0.5) | twisted runs | alpha | +- | alpha / 0.85 | mu of eq. 5 (sliding half) / mu_m | "
-              "contact forces / own confinement, 0.7 < r/R < 0.85 |", "|---|---|---|---|---|---|---|"]
-    lines += [f"| {c['N']} | {c['n_twisted']} | {c['alpha']:.3f} | {c['alpha_stderr']:.3f} | {c['alpha_over_paper']:.0%} | "
-              f"{c['mu_eq5_sliding_over_mu_m']:.2f} | {c['confinement_0.7_0.85']:.2f} |" for c in sorted(n_trend, key=lambda c: c["N"])]
+    for trend_rows, rate_text in ((n_trend, "each at its base rate"), (n_trend_common_rate, f"all at {COMMON_RATE:g} per L/c")):
+        lines += ["", f"| N (grips, mu_m = 0.5; {rate_text}) | twisted runs | alpha | +- | alpha / 0.85 | "
+                  "mu of eq. 5 (sliding half) / mu_m | contact forces / own confinement, 0.7 < r/R < 0.85 |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {c['N']} | {c['n_twisted']} | {c['alpha']:.3f} | {c['alpha_stderr']:.3f} | {c['alpha_over_paper']:.0%} | "
+                  f"{c['mu_eq5_sliding_over_mu_m']:.2f} | {c['confinement_0.7_0.85']:.2f} |" for c in trend_rows]
     lines += ["", "| quasi-static check | H | rates (per L/c) | ln at the faster | ln at half of it | change |",
               "|---|---|---|---|---|---|"]
     for c in rate_checks:
