@@ -221,8 +221,8 @@ class Protocol(_Section):
                              "on their half-plane through the axis, free radially and along z", "",
                              _one_of("shear", "tension", "grips", "azimuth"))
     loading_rate: float = _param(0.02, "force mode: growth rate of ln(t / t_0) per transit time L / c, "
-                                 "c = sqrt(E / rho) (at 0.02 half the rate moves ln by < 5 % at N = 20 and 40; "
-                                 "N = 100 needs 0.01: validation/fig2c)", "1 / (L/c)", _positive)
+                                 "c = sqrt(E / rho) (at 0.02 half the rate moves ln by < 5 % at the largest H of N = 20 "
+                                 "and 40, by 6 to 8 % at H = 1.7; N = 100 needs 0.01: validation/fig2c)", "1 / (L/c)", _positive)
     sliding_factor: float = _param(10.0, "force mode: a fibre slides when its slip speed exceeds this many times "
                                    "the elastic creep speed (c / 2) prestrain loading_rate t / t_0", "", _positive)
     grip_speed: float = _param(1.0e-4, "displacement mode: grip speed as a fraction of c = sqrt(E / rho)", "",
