@@ -31,9 +31,6 @@ import pandas as pd
 
 import chunk_cost  # benchmarks/, next to this script
 
-BUILD = ("config.toml", "build.json", "yarn.data", "in.yarn", "settings.lmp")
-
-
 def rewrite_build(folder: Path, cfg) -> None:
     """The build files for ``cfg``, as ``yarnmd build`` writes them: a numerical knob such as
     the neighbour skin lives in settings.lmp, which a restart does not replace."""
@@ -45,13 +42,13 @@ def rewrite_build(folder: Path, cfg) -> None:
 
 
 def one_separation(source: Path, overrides: list[str], ranks: int) -> dict:
-    from yarnmd.build import CONFIG_FILE
+    from yarnmd.build import BUILD_FILES, CONFIG_FILE
     from yarnmd.config import load_config
     from yarnmd.simulation import copy_stages, run
 
     folder = Path(tempfile.mkdtemp(prefix="bench-separation-"))
     try:
-        for name in BUILD:
+        for name in BUILD_FILES:
             shutil.copy2(source / name, folder / name)
         # a finished run's folder will do: its separation is left out of the copy
         copy_stages(source, folder, ("stretch", "twist"))

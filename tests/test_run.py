@@ -34,7 +34,7 @@ def twisted_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def twisted_runs(twisted_dir):
     """One turn of nominal twist: frozen beads (the default), rotating beads, and no friction."""
-    tmp = twisted_dir
+    tmp = twisted_dir  # the folders stay there for the copy_stages test
     return {
         "frozen": _run(tmp, "frozen", "protocol.twist_turns=1"),
         "rolling": _run(tmp, "rolling", "protocol.twist_turns=1", "numerics.bead_rotation=free"),

@@ -40,6 +40,7 @@ INPUT_FILE = "in.yarn"
 SETTINGS_FILE = "settings.lmp"
 CONFIG_FILE = "config.toml"
 BUILD_FILE = "build.json"
+BUILD_FILES = (CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE, BUILD_FILE)  # what yarnmd build writes
 
 STAGING_SUFFIX = ".building"
 STAGING_LOCK = ".building.lock"

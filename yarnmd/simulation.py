@@ -32,7 +32,7 @@ import numpy as np
 
 from . import model
 from .beads import BeadModel
-from .build import BUILD_FILE, CONFIG_FILE, DATA_FILE, INPUT_FILE, RUN_LOCK, SETTINGS_FILE, config_hash
+from .build import BUILD_FILES, CONFIG_FILE, INPUT_FILE, RUN_LOCK, SETTINGS_FILE, config_hash
 from .config import Config, load_config
 from .engine import Engine, EngineError
 from .errors import YarnmdError, os_error_text
@@ -201,7 +201,7 @@ class Simulation:
 
     def __init__(self, directory: str | Path, quiet: bool = False):
         self.directory = Path(directory).absolute()
-        for name in (CONFIG_FILE, DATA_FILE, INPUT_FILE, SETTINGS_FILE, BUILD_FILE):
+        for name in BUILD_FILES:
             if not (self.directory / name).exists():
                 raise RunFolderError(f"run: {str(directory)!r} is not a build folder (no {name}); "
                                      "make one with yarnmd build, or pass a config file")

@@ -35,6 +35,12 @@ BASE_RATE_OF_N = {100: 0.01}
 # can be compared at one rate.
 COMMON_RATE = 0.01
 MIN_TWISTED = 3
+
+
+def base_rate(n: int) -> float:
+    return BASE_RATE_OF_N.get(n, BASE_RATE)
+
+
 PROBE = ["probe_sliding_factor", "probe_max_strain"]  # the probe schedule's own settings
 
 
@@ -53,7 +59,7 @@ def main():
     table["probe_max_strain"] = table["probe_max_strain"].fillna(np.inf)  # unset: no cap
     # The series: L/R = 60, phi = 0.8, with friction, at the base rate of their N and (where
     # that is slower) at BASE_RATE too
-    table["base_rate"] = [BASE_RATE_OF_N.get(n, BASE_RATE) for n in table["N"]]
+    table["base_rate"] = [base_rate(n) for n in table["N"]]
     campaign = (np.isclose(table["L_over_R_nominal"], 60) & (table["mu_m"] > 0)
                 & np.isclose(table["packing_fraction_nominal"], 0.8))
     base = table[campaign & (np.isclose(table["loading_rate"], table["base_rate"])
@@ -82,7 +88,7 @@ def main():
     base = base[~repeated | base["series_probe"]]
 
     def label(hold, n, rate, mu=None):
-        at = "" if np.isclose(rate, BASE_RATE_OF_N.get(n, BASE_RATE)) else f", at {rate:g} per L/c"
+        at = "" if np.isclose(rate, base_rate(n)) else f", at {rate:g} per L/c"
         return f"{hold}: N={n}, " + ("all mu_m" if mu is None else f"mu_m={mu:g}") + at
 
     base = base.assign(usual=np.isclose(base["loading_rate"], base["base_rate"])
@@ -96,7 +102,8 @@ def main():
                                          & np.isclose(base["loading_rate"], rate) & (base["theta_nominal"] == 0)]])
         fit = fit_twist_law(rows)
         twisted = rows[rows["theta_nominal"] > 0]
-        series[label(hold, n, rate, mu)] = {**fit.as_dict(), "points": len(rows), "loading_rate": float(rate),
+        series[label(hold, n, rate, mu)] = {**fit.as_dict(), "twist_hold": hold, "N": int(n), "mu_m": float(mu),
+                                            "points": len(rows), "loading_rate": float(rate),
                                             "H_max": float(rows["H"].max()),
                                             "ln_max": float(rows["ln_T_M_over_T0"].max()),
                                             # eq. 5 measured on the sliding half of the fibres
@@ -152,16 +159,15 @@ def main():
     contacts = pd.read_csv(HERE.parent / "twist_hold" / "contacts.csv")
     sliding_layer = contacts[(contacts["state"] == "twist") & contacts["run"].str.contains("friction=0.5")
                              & contacts["r_over_R"].between(0.7, 0.85)]
+
     def trend(at_common_rate: bool) -> list[dict]:
         """alpha against N at mu_m = 0.5: each N at its base rate, or every N at COMMON_RATE."""
         out = []
-        for name, f in series.items():
-            if not (name.startswith("grips:") and ", mu_m=0.5" in name):
+        for f in series.values():
+            n = f["N"]
+            if f["twist_hold"] != "grips" or not np.isclose(f["mu_m"], 0.5):
                 continue
-            n = int(name.split("N=")[1].split(",")[0])
-            rate_ok = (np.isclose(f["loading_rate"], COMMON_RATE) if at_common_rate
-                       else np.isclose(f["loading_rate"], BASE_RATE_OF_N.get(n, BASE_RATE)))
-            if not rate_ok:
+            if not np.isclose(f["loading_rate"], COMMON_RATE if at_common_rate else base_rate(n)):
                 continue
             layer = sliding_layer[sliding_layer["N"] == n]["normal_over_own_confinement"]
             out.append({"N": n, "loading_rate": f["loading_rate"], "n_twisted": f["n_twisted"], "alpha": f["alpha"],
