@@ -16,6 +16,20 @@ bead model itself, with the same pair style and coefficients as a run:
   largest instantaneous ratio (what static friction has to beat at the worst phase).
 
 Both chains are built with the yarn's diameter, spacing, density and contact law.
+
+A free upper chain can ride up over the bumps of the lower one, so it meets about the mean
+friction; a fibre held down by the layers outside it cannot. Two more beds of fixed chains
+measure that (``bed``):
+
+- ``"groove"``: the slider is pressed into the groove of two touching fixed chains, at
+  (-d sqrt(3)/2, +-d/2) from it, their bead phases offset by half a spacing;
+- ``"cage"``: the slider sits in a hexagonal cage of six fixed chains at distance d, at
+  30 + 60 k degrees, phases offset by l/6 from one to the next; the load presses it into
+  the groove of the two chains on the -x side, and the two on the +x side stop it from
+  riding up over their bumps, as outer layers would.
+
+In every bed mu_eff = -<F_z> / (q l), the resisting force per bead over the applied load per
+bead: the friction that holds a fibre pressed by a line load q, wedge and cage included.
 """
 
 from __future__ import annotations
@@ -46,6 +60,8 @@ class FrictionCalibration:
     peak: float            # largest -F_z / F_x over the slide
     worst_case: float      # tan(atan(mu_m) + asin(l / 4a)), the geometric bound
     slide_speed: float     # m/s
+    bed: str = "chain"     # what the slider slides on: "chain", "groove" or "cage"
+    line_load: float = float("nan")  # q, N/m
 
     @property
     def relative_error(self) -> float:
@@ -61,37 +77,67 @@ def worst_case_friction(friction: float, bead_spacing: float, fibre_diameter: fl
     return math.tan(math.atan(friction) + math.asin(bead_spacing / (2.0 * fibre_diameter)))
 
 
-def _two_chains(cfg: Config, beads_lower: int, beads_upper: int) -> YarnGeometry:
+BEDS = ("chain", "groove", "cage")
+
+
+def bed_chains(bed: str, fibre_diameter: float) -> list[tuple[float, float, float]]:
+    """(x, y, phase) of the fixed chains of ``bed`` around a slider on the z axis; phase in
+    units of the bead spacing. The load presses the slider towards -x."""
+    d = fibre_diameter
+    if bed == "chain":
+        return [(-d, 0.0, 0.0)]
+    if bed == "groove":
+        return [(-d * math.sqrt(3) / 2, -d / 2, 0.0), (-d * math.sqrt(3) / 2, d / 2, 0.5)]
+    if bed == "cage":
+        angles = [math.radians(30 + 60 * k) for k in range(6)]
+        return [(d * math.cos(a), d * math.sin(a), k / 6) for k, a in enumerate(angles)]
+    raise ValueError(f"bed = {bed!r}: expected one of {', '.join(BEDS)}")
+
+
+def _chains(cfg: Config, bed: str, beads_lower: int, beads_upper: int) -> YarnGeometry:
+    """The fixed chains of ``bed`` (molecules 1..k) and the slider (the last molecule), all
+    shifted by d along x (so the "chain" bed has its fixed chain on the z axis)."""
     y = cfg.yarn
     d, l = y.fibre_diameter, y.bead_spacing
-    lower = np.column_stack([np.zeros(beads_lower), np.zeros(beads_lower), l * np.arange(beads_lower)])
-    # the upper chain starts at mid-phase, a little above the lower chain's first bead
+    fixed = [(x + d, yy, phase) for x, yy, phase in bed_chains(bed, d)]
+    blocks, centres = [], []
+    for x, yy, phase in fixed:
+        z = l * (np.arange(beads_lower) + phase)
+        blocks.append(np.column_stack([np.full(beads_lower, x), np.full(beads_lower, yy), z]))
+        centres.append((x, yy))
+    # the slider starts at mid-phase of the first fixed chain, a little above its first bead
     z_upper = 0.5 * l + l * np.arange(beads_upper) + 2 * l
-    upper = np.column_stack([np.full(beads_upper, d), np.zeros(beads_upper), z_upper])
-    positions = np.vstack([lower, upper])
-    fibre = np.concatenate([np.zeros(beads_lower, int), np.ones(beads_upper, int)])
-    return YarnGeometry(centres=np.array([[0.0, 0.0], [d, 0.0]]), brush=np.array([0, 1]), positions=positions,
-                        fibre=fibre, bottom_ends=np.array([0, beads_lower]),
-                        top_ends=np.array([beads_lower - 1, beads_lower + beads_upper - 1]),
-                        fibre_diameter=d, bead_spacing=l, length=(beads_lower - 1) * l, nominal_radius=d)
+    blocks.append(np.column_stack([np.full(beads_upper, d), np.zeros(beads_upper), z_upper]))
+    centres.append((d, 0.0))
+    counts = [beads_lower] * len(fixed) + [beads_upper]
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    fibre = np.concatenate([np.full(n, k, int) for k, n in enumerate(counts)])
+    return YarnGeometry(centres=np.array(centres), brush=np.array([0] * len(fixed) + [1]),
+                        positions=np.vstack(blocks), fibre=fibre, bottom_ends=starts,
+                        top_ends=starts + np.array(counts) - 1, fibre_diameter=d, bead_spacing=l,
+                        length=(beads_lower - 1) * l, nominal_radius=2 * d)
 
 
 def calibrate_friction(cfg: Config, friction: float | None = None, slide_spacings: int = 8,
                        beads_upper: int = 20, line_load: float | None = None,
-                       slide_speed: float | None = None) -> FrictionCalibration:
+                       slide_speed: float | None = None, bed: str = "chain") -> FrictionCalibration:
     """Measure the effective friction of the bead model of ``cfg`` at Coulomb coefficient ``friction``.
 
     ``friction`` defaults to cfg.material.friction. ``line_load`` (N/m) defaults to the
     confining load of a twisted yarn's outer fibre, t_0 / R, of the order of the loads in
-    a run; ``slide_speed`` (m/s) to 1e-4 c.
+    a run; ``slide_speed`` (m/s) to 1e-4 c; ``bed`` is what the slider slides on (see the
+    module docstring).
     """
+    if bed not in BEDS:
+        raise ValueError(f"bed = {bed!r}: expected one of {', '.join(BEDS)}")
     mu = cfg.material.friction if friction is None else friction
     beads_model = BeadModel.from_config(cfg)
     l, d = cfg.yarn.bead_spacing, cfg.yarn.fibre_diameter
     q = beads_model.stretching_tension / cfg.yarn.radius if line_load is None else line_load
     v = 1e-4 * beads_model.sound_speed if slide_speed is None else slide_speed
     beads_lower = beads_upper + slide_spacings + 6
-    geometry = _two_chains(cfg, beads_lower, beads_upper)
+    geometry = _chains(cfg, bed, beads_lower, beads_upper)
+    slider = len(bed_chains(bed, d)) + 1
     with tempfile.TemporaryDirectory(prefix="yarnmd-calibration-") as tmp:
         folder = Path(tmp)
         write_data(folder / "chains.data", geometry, beads_model)
@@ -104,8 +150,8 @@ def calibrate_friction(cfg: Config, friction: float | None = None, slide_spacing
         try:
             engine.file(folder / "in.chains")
             engine.command(f"""
-                group lower molecule 1
-                group upper molecule 2
+                group lower molecule 1:{slider - 1}
+                group upper molecule {slider}
                 unfix integrate
                 fix integrate upper nve
                 fix hold upper setforce NULL 0 0
@@ -132,7 +178,13 @@ def calibrate_friction(cfg: Config, friction: float | None = None, slide_spacing
                 ratios.append(-f[2] / f[0] if f[0] > 0 else float("nan"))
         finally:
             engine.close()
-    effective = -float(np.mean(fz)) / float(np.mean(fx))
+    load = q * l * beads_upper  # the applied load on the slider, towards -x
+    if bed == "chain":  # as before: over the mean normal contact force, which balances the load
+        effective = -float(np.mean(fz)) / float(np.mean(fx))
+        peak = float(np.nanmax(ratios))
+    else:
+        effective = -float(np.mean(fz)) / load
+        peak = -float(np.min(fz)) / load
     return FrictionCalibration(friction=mu, bead_spacing=l, fibre_diameter=d, effective=effective,
-                               peak=float(np.nanmax(ratios)), worst_case=worst_case_friction(mu, l, d),
-                               slide_speed=v)
+                               peak=peak, worst_case=worst_case_friction(mu, l, d),
+                               slide_speed=v, bed=bed, line_load=q)
