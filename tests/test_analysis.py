@@ -13,6 +13,7 @@ import pytest
 
 from yarnmd import model
 from yarnmd.analysis import JSON_KEYS, PAPER_ALPHA, Analysis, fit_twist_law
+from yarnmd.report import write_analysis
 from yarnmd.tension import local_exponents, tension_profiles
 
 
@@ -158,9 +159,9 @@ def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipp
 def test_the_same_runs_give_the_same_figure_bytes(runs, tmp_path):
     # a committed figure changes only when what it shows does
     first, second = Analysis([runs / "runs" / "twisted"]).compute(), Analysis([runs / "runs" / "twisted"]).compute()
-    first.write(tmp_path / "a")
+    write_analysis(first, tmp_path / "a")
     time.sleep(1.1)  # a creation date in the PDF would differ
-    second.write(tmp_path / "b")
+    write_analysis(second, tmp_path / "b")
     for name in ("fig2c_collapse.pdf", "fig2c_collapse.png", "fig2g_yarn.pdf"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
 

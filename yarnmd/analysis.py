@@ -25,9 +25,7 @@ origin and compares alpha with the paper's simulation value 0.75 x 1.13 = 0.85.
 from __future__ import annotations
 
 import glob
-import json
 import math
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,8 +35,11 @@ import pandas as pd
 from . import model
 from .build import config_hash
 from .config import Config, read_toml
-from .files import read_text, run_file
-from .measure import measure_twist, peak_tension, slips_from_displacements
+from .errors import YarnmdError
+from .files import run_file
+from .fits import slope_through_origin
+from .measure import PEAK_WINDOW_CHUNKS, largest_running_mean, measure_twist, slips_from_displacements
+from .run_output import SkipRun, check_dump, check_result, json_object, read_history, read_positions
 
 #: The paper's collapse coefficient for its simulations, ln(T_M/T_0) = 0.75 H with
 #: mu = 1.13 mu_m, written as alpha in ln(T_M/T_0) = alpha mu_m theta^2 R / L.
@@ -50,8 +51,46 @@ TWISTED = 0.05
 JSON_KEYS = ["run", "N", "L", "R", "mu_m", "theta", "gamma", "H", "t0", "t_M", "T_M_over_T0"]
 
 
-class SkipRun(Exception):
-    """A run that cannot be analysed; the message says why."""
+#: A measured |theta| below this (rad) is shown and plotted as 0, and so are gamma and H.
+#: On the 34 committed untwisted runs the measurement gives at most 6.1e-16 rad, the roundoff
+#: of the azimuth fit in double precision; this is a million times that, and 10^8 times below
+#: tension.UNTWISTED. The tables keep the measured value.
+ZERO_TWIST = 1e-9
+#: The columns :func:`shown_twist` sets to 0 on an untwisted run.
+TWIST_COLUMNS = ("theta", "theta_spread", "theta_turns", "theta_at_t_M", "gamma", "H", "H_mu_m")
+#: The largest relative difference allowed between T_M/T_0 recomputed from
+#: history_separate.csv and the one in result.json: the history is written to 10 significant
+#: digits, and the 300 committed runs agree to 4.7e-10 at most.
+T_M_AGREEMENT = 1e-9
+#: The columns analyze reads from history_separate.csv, by separation mode.
+HISTORY_COLUMNS = {"force": ("time", "t", "t_over_t0"), "displacement": ("time", "displacement", "T", "T_over_T0")}
+
+
+class NothingAnalysed(YarnmdError):
+    """No run could be analysed, so nothing is written; ``skipped``: (run, reason) pairs."""
+
+    def __init__(self, skipped):
+        self.skipped = list(skipped)
+        super().__init__(f"analyze: nothing analysed ({len(self.skipped)} folder(s) skipped); nothing written")
+
+
+def shown_twist(values):
+    """``values`` (the results table, one of its rows, or a result.json) as shown and plotted:
+    a copy with the twist and what follows from it (TWIST_COLUMNS) set to 0 where the measured
+    |theta| is below ZERO_TWIST, the numerical noise of an untwisted yarn."""
+    if isinstance(values, pd.DataFrame):
+        out = values.copy()
+        if "theta" in out:
+            untwisted = out["theta"].abs() < ZERO_TWIST
+            for col in TWIST_COLUMNS:
+                if col in out:
+                    out.loc[untwisted, col] = 0.0
+        return out
+    out = dict(values)
+    theta = out.get("theta")
+    if isinstance(theta, (int, float)) and abs(theta) < ZERO_TWIST:
+        out.update({col: 0.0 for col in TWIST_COLUMNS if isinstance(out.get(col), (int, float))})
+    return out
 
 
 def find_runs(patterns) -> list[Path]:
@@ -66,77 +105,14 @@ def find_runs(patterns) -> list[Path]:
     return found
 
 
-def check_dump(path: Path) -> None:
-    """Raise SkipRun naming ``path`` and what is wrong unless it is whole LAMMPS dump frames
-    (``dump custom`` or ``write_dump local``): a run killed while a dump was written, or a
-    full disk, leaves a file cut short, which MDAnalysis reports only as an IndexError."""
-    name = path.name
-    try:
-        text = read_text(path)
-    except UnicodeDecodeError:
-        raise SkipRun(f"{name} is not a text dump (not UTF-8)") from None
-    except (OSError, EOFError) as exc:  # a gzipped copy cut short, or not gzip at all
-        raise SkipRun(f"{name} cannot be read: {exc}") from None
-    if not text:
-        raise SkipRun(f"{name} is empty")
-    if not text.endswith("\n"):
-        raise SkipRun(f"{name} is truncated: its last line is cut short")
-    lines = text.splitlines()
-    i, frame = 0, 1
-    while i < len(lines):
-        head = lines[i:i + 9]  # TIMESTEP, its value, NUMBER OF ..., the count, BOX BOUNDS and 3 lines, the columns
-        if head[0] != "ITEM: TIMESTEP":
-            raise SkipRun(f"{name}: line {i + 1} is {head[0][:40]!r}, not the ITEM: TIMESTEP of a LAMMPS dump frame")
-        if len(head) < 9:
-            raise SkipRun(f"{name} is truncated: it ends inside the header of frame {frame}")
-        if (not head[2].startswith("ITEM: NUMBER OF ") or not head[4].startswith("ITEM: BOX BOUNDS")
-                or not head[8].startswith("ITEM: ")):
-            raise SkipRun(f"{name}: the header of frame {frame} (line {i + 1}) is not that of a LAMMPS dump")
-        what = head[2].removeprefix("ITEM: NUMBER OF ").lower()
-        if not head[3].strip().isdigit():
-            raise SkipRun(f"{name}: line {i + 4}: the number of {what} is {head[3]!r}, not a count")
-        count, columns = int(head[3]), len(head[8].split()) - 2
-        body = lines[i + 9:i + 9 + count]
-        if len(body) < count:
-            raise SkipRun(f"{name} is truncated: frame {frame} has {len(body)} of its {count} lines of {what}")
-        for k, line in enumerate(body):
-            if len(line.split()) != columns:
-                raise SkipRun(f"{name}: line {i + 10 + k} has {len(line.split())} of {columns} columns")
-        i, frame = i + 9 + count, frame + 1
-
-
-def read_positions(dump: Path):
-    """(positions (M, 3) in m, fibre index (M,), brush index (M,)) of a one-frame dump."""
-    import MDAnalysis as mda
-
-    check_dump(dump)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            u = mda.Universe(str(dump), format="LAMMPSDUMP", lammps_coordinate_convention="unwrapped")
-        except Exception as exc:  # MDAnalysis raises what its parsers meet, over several lines
-            first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
-            raise SkipRun(f"{dump.name} cannot be read by MDAnalysis: {first}") from None
-        u.trajectory[-1]
-        order = np.argsort(u.atoms.ids)
-        positions = u.atoms.positions[order].astype(float)
-        fibre = u.atoms.resids[order].astype(int) - 1
-        brush = u.atoms.types[order].astype(int) - 1
-    return positions, fibre, brush
-
-
-def _json_object(path: Path) -> dict:
-    """The JSON object in ``path``; SkipRun naming the file and what is wrong otherwise."""
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise SkipRun(f"{path.name} is not valid JSON ({exc})") from None
-    except UnicodeDecodeError:
-        raise SkipRun(f"{path.name} is not text (not UTF-8)") from None
-    if not isinstance(data, dict):
-        kind = {list: "an array", str: "a string", bool: "a boolean", type(None): "null"}.get(type(data), "a number")
-        raise SkipRun(f"{path.name} is JSON but {kind}, not the object yarnmd writes")
-    return data
+def peak_from_history(history: pd.DataFrame, mode: str, t0: float, T_0: float) -> tuple[float, int]:
+    """(T_M/T_0, the line of history_separate.csv it comes from): in force mode the applied
+    tension of the last row over t_0, in displacement mode the peak of the grip force
+    (:func:`yarnmd.measure.peak_tension`, from the first row of its window) over T_0."""
+    if mode == "force":
+        return float(history["t"].iloc[-1]) / t0, len(history) + 1
+    T_M, first = largest_running_mean(history["T"], PEAK_WINDOW_CHUNKS)
+    return T_M / T_0, first + 2
 
 
 def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
@@ -149,11 +125,12 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     result_file = folder / "result.json"
     if not result_file.exists():
         state = folder / "state.json"
-        done = list(_json_object(state).get("stages") or []) if state.exists() else []
+        done = list(json_object(state).get("stages") or []) if state.exists() else []
         raise SkipRun(f"not finished (stages done: {', '.join(done) or 'none'})")
-    result = _json_object(result_file)
+    result = json_object(result_file)
     if result.get("status") != "done":
         raise SkipRun(f"{result.get('status', 'unknown status')}: {result.get('error', 'no reason recorded')}")
+    check_result(result)
     # the files as a run wrote them, or their gzipped copies (as validation/ commits them)
     files = {name: run_file(folder, name) for name in ("twist_end.lammpstrj", "separate_end.lammpstrj",
                                                        "history_separate.csv", "separate_end_bonds.dump")}
@@ -172,18 +149,17 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     twist = measure_twist(positions, fibre, d, fibre_length=staple)
     at_peak_positions, _, _ = read_positions(files["separate_end.lammpstrj"])
     at_peak = measure_twist(at_peak_positions, fibre, d, fibre_length=staple)
-    history = pd.read_csv(files["history_separate.csv"])
-    beads = result["beads"]
-    t0 = beads["stretching_tension"]
+    mode = cfg.protocol.separation
+    history = read_history(files["history_separate.csv"], HISTORY_COLUMNS[mode])
+    t0 = result["beads"]["stretching_tension"]
     n = cfg.yarn.n_fibres
     T_0 = model.reference_tension(n, t0, staple=staple)
-    if cfg.protocol.separation == "force":
-        t_M = float(history["t"].iloc[-1])
-        ratio = t_M / t0
-    else:
-        T_M = peak_tension(history["T"])
-        ratio = T_M / T_0
-        t_M = t0 * ratio
+    ratio, line = peak_from_history(history, mode, t0, T_0)
+    t_M = float(history["t"].iloc[-1]) if mode == "force" else t0 * ratio
+    recorded = result.get("T_M_over_T0")  # results written before result.json had the key are taken as they are
+    if recorded is not None and abs(ratio / recorded - 1) > T_M_AGREEMENT:
+        raise SkipRun(f"{files['history_separate.csv'].name}: line {line} gives T_M/T_0 = {ratio:.10g}, "
+                      f"result.json {recorded:.10g}: the history is not the one this run wrote")
     mu_m = cfg.material.friction
     theta, R, L = twist.twist_angle, twist.radius, twist.length
     H = float(model.hercules_number(model.MU_OVER_MU_M_SIMULATION * mu_m, theta, R, L))
@@ -293,19 +269,6 @@ def _numerics_used(raw_config: dict) -> dict:
     return {key: raw_config.get(section, {}).get(key, legacy) for (section, key), legacy in _BEFORE_THE_FIELD.items()}
 
 
-def slope_through_origin(x, y) -> tuple[float, float, int]:
-    """(slope, standard error, n) of y = slope x by least squares through the origin; the error
-    from the residuals with n - 1 degrees of freedom (NaN below two points)."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    n = len(x)
-    sxx = float(np.sum(x * x))
-    if n == 0 or sxx == 0:
-        return float("nan"), float("nan"), n
-    slope = float(np.sum(x * y) / sxx)
-    stderr = math.sqrt(float(np.sum((y - slope * x) ** 2)) / (n - 1) / sxx) if n >= 2 else float("nan")
-    return slope, stderr, n
-
-
 def fit_twist_law(table: pd.DataFrame) -> TwistLawFit:
     """Fit alpha over the runs of ``table`` (columns mu_m, theta, R, L, ln_T_M_over_T0, eq2_ln, eq6b_ln)."""
     x = (table["mu_m"] * table["theta"] ** 2 * table["R"] / table["L"]).to_numpy(float)
@@ -363,21 +326,3 @@ class Analysis:
 
     def json_records(self) -> list[dict]:
         return [{k: v for k, v in r.items() if not k.startswith("_")} for r in self.rows]
-
-    def write(self, out: str | Path, figures: bool = True) -> Path:
-        """results.csv, fit.json, figures and report.md into ``out``; returns the report path."""
-        from .files import atomic_write_json, atomic_write_text
-
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "results.csv", self.table.to_csv(index=False, float_format="%.6g"))
-        atomic_write_json(out / "fit.json", {"fit": self.fit.as_dict() if self.fit else None,
-                                             "skipped": [{"run": r, "reason": why} for r, why in self.skipped]})
-        made = []
-        if figures and self.rows:
-            from . import plots
-
-            made = plots.analysis_figures(self, out)
-        from .report import write_report
-
-        return write_report(self, out, made)

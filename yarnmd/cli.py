@@ -121,6 +121,9 @@ def run_run(args) -> int:
     r = run(directory, quiet=args.quiet, ranks=ranks)
     if not is_root():
         return 0
+    from .analysis import shown_twist
+
+    r = shown_twist(r)  # an untwisted yarn's theta, gamma and H are shown as 0, not as roundoff
     print(f"{directory}/result.json: T_M/T_0 = {r['T_M_over_T0']:.4g} (ln = {r['ln_T_M_over_T0']:.3f})")
     print(f"  measured theta = {r['theta']:.4g} rad = {r['theta_turns']:.3g} turns "
           f"(nominal {r['theta_nominal'] / (2 * math.pi):.3g}, spread {r['theta_spread']:.2g} rad), "
@@ -234,30 +237,36 @@ def add_analyze(sub) -> None:
 
 
 def run_analyze(args) -> int:
-    from .analysis import Analysis
+    from .analysis import Analysis, shown_twist
     from .files import json_line
-    from .report import summary_lines
+    from .report import summary_lines, write_analysis
 
     out = Path(args.output)
     if out.exists() and not out.is_dir():  # before the runs are read, not after
         raise UsageError(f"analyze: -o {str(out)!r} is a file; -o names a folder for results.csv, fit.json, "
                          "figures and report.md")
     a = Analysis(args.runs).compute()
-    report = a.write(args.output, figures=not args.no_figures)
+    if not a.rows:  # a mistyped pattern must not overwrite a good analysis
+        for line in summary_lines(a):
+            print(line, file=sys.stderr)
+        print(f"yarnmd: analyze: no run analysed ({len(a.skipped)} skipped); nothing written in {args.output}/",
+              file=sys.stderr)
+        return 1
+    report = write_analysis(a, args.output, figures=not args.no_figures)
     if args.json:
         for record in a.json_records():
             print(json_line(record))
-    elif a.rows:
+    else:
         cols = ["N", "mu_m", "L_over_R", "theta_turns", "gamma", "H", "T_M_over_T0", "ln_T_M_over_T0", "eq2_ln",
                 "eq6b_ln"]
-        table = a.table.set_index("run")[cols]
+        table = shown_twist(a.table).set_index("run")[cols]
         table.index = [Path(r).name for r in table.index]
         print(table.to_string(float_format=lambda v: f"{v:.4g}"))
     for line in summary_lines(a):
         print(line, file=sys.stderr if args.json else sys.stdout)
     if not args.json:
         print(f"wrote {report} and results.csv in {args.output}/")
-    return 0 if a.rows else 1
+    return 0
 
 
 def add_experiment(sub) -> None:
@@ -279,14 +288,14 @@ def add_experiment(sub) -> None:
 def run_experiment(args) -> int:
     from .experiments import Experiments
     from .files import json_line
-    from .report import experiment_summary_lines
+    from .report import experiment_summary_lines, write_experiments
 
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise UsageError(f"experiment: -o {str(out)!r} is a file; -o names a folder for results.csv, fits.json, "
                          "figures and report.md")
     e = Experiments(args.manifest).compute()
-    report = e.write(out, figures=not args.no_figures, simulations=args.simulations)
+    report = write_experiments(e, out, figures=not args.no_figures, simulations=args.simulations)
     if args.json:
         for record in e.json_records():
             print(json_line(record))

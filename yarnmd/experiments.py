@@ -23,7 +23,7 @@ No LAMMPS here. A manifest (TOML) lists the tests; each is one tester export rea
   so in ``T0_source``.
 
 The fits are through the origin, over the twisted tests that failed by sliding, with
-standard errors that add to the residuals' (:func:`yarnmd.analysis.slope_through_origin`)
+standard errors that add to the residuals' (:func:`yarnmd.fits.slope_through_origin`)
 the error of each series' T_0, which moves all its ln(T_M/T_0) alike:
 
 - fig. 2(a): ln(T_M/T_0) = g gamma^2 per series at one L/R, so g = 0.75 mu L / R;
@@ -49,6 +49,7 @@ from . import model
 from .curves import Curve, CurveError, read_curve
 from .measure import largest_running_mean
 from .errors import YarnmdError
+from .fits import slope_through_origin
 
 #: mu = 0.63 mu_m for the paper's laboratory yarns (after eq. 2).
 PAPER_MU_OVER_MU_M_LABORATORY = 0.63
@@ -331,8 +332,6 @@ class LawFit:
 def _slope_fit(rows: pd.DataFrame, x, y, weight=None) -> tuple[float, float, int]:
     """y = slope x through the origin over ``rows``, where y = weight (ln T_M - ln T_0): the
     error adds, to the residuals', each series' T_0 error, which moves all its y alike."""
-    from .analysis import slope_through_origin
-
     x, y = np.asarray(x, float), np.asarray(y, float)
     c = np.ones_like(x) if weight is None else np.asarray(weight, float)
     slope, stderr, n = slope_through_origin(x, y)
@@ -463,25 +462,6 @@ class Experiments:
     def json_records(self) -> list[dict]:
         return self.table.to_dict(orient="records")
 
-    def write(self, out: str | Path, figures: bool = True, simulations=()) -> Path:
-        """results.csv, fits.json, figures and report.md into ``out``; returns the report path.
-        ``simulations``: folders written by ``yarnmd analyze`` (their results.csv) to set
-        beside the tests on fig. 2(c)."""
-        from .files import atomic_write_json, atomic_write_text
-        from .report import write_experiment_report
-
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "results.csv", self.table.to_csv(index=False, float_format="%.6g"))
-        atomic_write_json(out / "fits.json", {"fits": [f.as_dict() for f in self.fits],
-                                              "paper_mu_over_mu_m": PAPER_MU_OVER_MU_M_LABORATORY})
-        made = []
-        if figures:
-            from . import plots
-
-            made = plots.experiment_figures(self, out, read_simulations(simulations))
-        return write_experiment_report(self, out, made)
-
     def simulation_overrides(self, test: str, match: str = "friction") -> list[str]:
         """yarnmd config overrides (``section.key=value``) for the same test in simulation."""
         return simulation_overrides(self._find(test), self, match)
@@ -601,7 +581,7 @@ def export_run_curve(run: str | Path, path: str | Path | None = None) -> tuple[P
     back with the run's own peak rule (the largest running mean over
     :data:`yarnmd.measure.PEAK_WINDOW_CHUNKS` rows) and T_0. Returns (curve, manifest)."""
     from . import __version__
-    from .analysis import SkipRun, _json_object
+    from .run_output import SkipRun, json_object
     from .config import Config, read_toml
     from .curves import write_curve
     from .files import atomic_write_text, run_file
@@ -615,7 +595,7 @@ def export_run_curve(run: str | Path, path: str | Path | None = None) -> tuple[P
         raise ManifestError(f"{run}: protocol.separation = {cfg.protocol.separation!r}: only a 'displacement' run "
                             "has a force-displacement curve (a 'force' run raises the tension, not the grips)")
     try:
-        result = _json_object(run / "result.json") if (run / "result.json").exists() else {}
+        result = json_object(run / "result.json") if (run / "result.json").exists() else {}
     except SkipRun as exc:
         raise ManifestError(f"{run}: {exc}") from None
     if result.get("status") != "done":

@@ -1,10 +1,20 @@
-"""A one-page Markdown report of an analysis: the table, the fit, the verdict, the figures."""
+"""What ``yarnmd analyze`` and ``yarnmd experiment`` write: the tables, the fits, the figures
+and a one-page Markdown report with the verdict.
+
+The report depends on the analyses (:mod:`yarnmd.analysis`, :mod:`yarnmd.experiments`) and
+not the other way round: they compute, this module writes.
+
+    a = Analysis(["runs/*"]).compute()
+    write_analysis(a, "analysis")      # results.csv, fit.json, figures, report.md
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .files import atomic_write_text
+from .analysis import PAPER_ALPHA, NothingAnalysed, shown_twist
+from .experiments import PAPER_MU_OVER_MU_M_LABORATORY, read_simulations
+from .files import atomic_write_json, atomic_write_text
 
 COLUMNS = [("run", "run", "{}"), ("N", "N", "{}"), ("mu_m", "mu_m", "{:g}"), ("L_over_R", "L/R", "{:.3g}"),
            ("theta_turns", "theta (turns)", "{:.3g}"), ("theta_spread", "spread (rad)", "{:.2g}"),
@@ -46,12 +56,33 @@ def summary_lines(analysis) -> list[str]:
     return lines
 
 
+def write_analysis(analysis, out: str | Path, figures: bool = True) -> Path:
+    """results.csv, fit.json, the figures and report.md of ``analysis`` (an
+    :class:`yarnmd.analysis.Analysis` after ``compute()``) into the folder ``out``; returns the
+    report's path. Raises :class:`yarnmd.analysis.NothingAnalysed`, writing nothing, when no
+    run was analysed, so a bad pattern does not overwrite a good analysis."""
+    if not analysis.rows:
+        raise NothingAnalysed(analysis.skipped)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "results.csv", analysis.table.to_csv(index=False, float_format="%.6g"))
+    atomic_write_json(out / "fit.json", {"fit": analysis.fit.as_dict() if analysis.fit else None,
+                                         "skipped": [{"run": r, "reason": why} for r, why in analysis.skipped]})
+    made = []
+    if figures:
+        from . import plots
+
+        made = plots.analysis_figures(analysis, out)
+    return write_report(analysis, out, made)
+
+
 def write_report(analysis, out: Path, figures: list[Path]) -> Path:
+    """report.md of ``analysis`` into ``out``, linking the PNG ``figures``; returns its path."""
     parts = ["# yarnmd analysis", ""]
     parts += [f"- {line}" for line in summary_lines(analysis)] + [""]
     fit = analysis.fit
     if analysis.rows:
-        parts += ["## Runs", "", markdown_table(analysis.table), "",
+        parts += ["## Runs", "", markdown_table(shown_twist(analysis.table)), "",
                   "theta is measured from the bead positions after the twist (median over fibres; spread: half "
                   "the interquartile range); H = mu theta^2 R / L with mu = 1.13 mu_m; mu (eq. 5) is the median "
                   "over fibres of |d ln t / dz| / (r / p^2) from the bond tensions at t_M. For a staple yarn, L is "
@@ -61,7 +92,8 @@ def write_report(analysis, out: Path, figures: list[Path]) -> Path:
         parts += ["## Fit", "",
                   f"ln(T_M/T_0) = alpha mu_m theta^2 R / L through the origin over {fit.n_runs} runs "
                   f"({fit.n_twisted} twisted): alpha = {fit.alpha:.4f} +- {fit.stderr:.4f} (standard error), "
-                  f"{fit.ratio_to_paper:.1%} of the paper's 0.75 x 1.13 = 0.8475. It agrees only when 0.8475 lies "
+                  f"{fit.ratio_to_paper:.1%} of the paper's 0.75 x 1.13 = {PAPER_ALPHA:.4f}. It agrees only when "
+                  f"{PAPER_ALPHA:.4f} lies "
                   "within two standard errors and alpha within 15 % of it.", ""]
     if figures:
         parts += ["## Figures", ""]
@@ -88,8 +120,6 @@ LAWS = {"fig2a": "fig. 2(a): ln(T_M/T_0) = g gamma^2, g = 0.75 mu L/R",
 
 def experiment_summary_lines(experiments) -> list[str]:
     """The lines ``yarnmd experiment`` prints and its report opens with."""
-    from .experiments import PAPER_MU_OVER_MU_M_LABORATORY
-
     t = experiments.table
     lines = [f"{len(t)} tests in {t['series'].nunique()} series; {int(t['in_fit'].sum())} twisted tests that "
              f"failed by sliding are fitted, {int(t['capped_by_rupture'].sum())} broke at their peak (left out)"]
@@ -105,7 +135,26 @@ def experiment_summary_lines(experiments) -> list[str]:
     return lines
 
 
+def write_experiments(experiments, out: str | Path, figures: bool = True, simulations=()) -> Path:
+    """results.csv, fits.json, the figures and report.md of ``experiments`` (an
+    :class:`yarnmd.experiments.Experiments` after ``compute()``) into the folder ``out``; returns
+    the report's path. ``simulations``: folders written by ``yarnmd analyze`` (their
+    results.csv) to set beside the tests on fig. 2(c)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "results.csv", experiments.table.to_csv(index=False, float_format="%.6g"))
+    atomic_write_json(out / "fits.json", {"fits": [f.as_dict() for f in experiments.fits],
+                                          "paper_mu_over_mu_m": PAPER_MU_OVER_MU_M_LABORATORY})
+    made = []
+    if figures:
+        from . import plots
+
+        made = plots.experiment_figures(experiments, out, read_simulations(simulations))
+    return write_experiment_report(experiments, out, made)
+
+
 def write_experiment_report(experiments, out: Path, figures: list[Path]) -> Path:
+    """report.md of ``experiments`` into ``out``, linking the PNG ``figures``; returns its path."""
     t = experiments.table
     cols = [c for c in EXPERIMENT_COLUMNS if c[0] in t.columns]
     rows = ["| " + " | ".join(c[1] for c in cols) + " |", "|" + "---|" * len(cols)]

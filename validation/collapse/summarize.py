@@ -15,13 +15,14 @@ from pathlib import Path
 import numpy as np
 
 from yarnmd.analysis import PAPER_ALPHA, Analysis, fit_twist_law
+from yarnmd.report import write_analysis
 
 HERE = Path(__file__).resolve().parent
 
 
 def main():
     a = Analysis([HERE / "runs" / "points" / "*"]).compute()
-    a.write(HERE / "analysis")
+    write_analysis(a, HERE / "analysis")
     table = a.table
     twist_series = table[np.isclose(table["L_over_R_nominal"], 60)]
     series = {}

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from yarnmd.analysis import PAPER_ALPHA, Analysis, fit_twist_law
+from yarnmd.report import write_analysis
 
 HERE = Path(__file__).resolve().parent
 BASE_RATE = 0.02  # per L/c
@@ -46,7 +47,7 @@ PROBE = ["probe_sliding_factor", "probe_max_strain"]  # the probe schedule's own
 
 def main():
     a = Analysis([HERE / "runs" / "points" / "*"]).compute()
-    a.write(HERE / "analysis")
+    write_analysis(a, HERE / "analysis")
     table = a.table
     # A point twisted with a ramp of the twisting forces (sweep_5) stands in for the same point
     # twisted at once only where that one did not finish (it ran away); the ramp check below
