@@ -105,14 +105,15 @@ def find_runs(patterns) -> list[Path]:
     return found
 
 
-def peak_from_history(history: pd.DataFrame, mode: str, t0: float, T_0: float) -> tuple[float, int]:
-    """(T_M/T_0, the line of history_separate.csv it comes from): in force mode the applied
-    tension of the last row over t_0, in displacement mode the peak of the grip force
-    (:func:`yarnmd.measure.peak_tension`, from the first row of its window) over T_0."""
+def peak_from_history(history: pd.DataFrame, mode: str, t0: float, T_0: float) -> tuple[float, str]:
+    """(T_M/T_0, the lines of history_separate.csv it comes from): in force mode the applied
+    tension of the last row over t_0, in displacement mode the peak of the grip force over
+    T_0 (:func:`yarnmd.measure.peak_tension`, a running mean over PEAK_WINDOW_CHUNKS rows)."""
     if mode == "force":
-        return float(history["t"].iloc[-1]) / t0, len(history) + 1
+        return float(history["t"].iloc[-1]) / t0, f"line {len(history) + 1}"
     T_M, first = largest_running_mean(history["T"], PEAK_WINDOW_CHUNKS)
-    return T_M / T_0, first + 2
+    last = min(first + PEAK_WINDOW_CHUNKS, len(history)) + 1
+    return T_M / T_0, f"lines {first + 2} to {last}"
 
 
 def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
@@ -154,12 +155,12 @@ def analyze_run(folder: str | Path, profiles: bool = True) -> dict:
     t0 = result["beads"]["stretching_tension"]
     n = cfg.yarn.n_fibres
     T_0 = model.reference_tension(n, t0, staple=staple)
-    ratio, line = peak_from_history(history, mode, t0, T_0)
+    ratio, lines = peak_from_history(history, mode, t0, T_0)
     t_M = float(history["t"].iloc[-1]) if mode == "force" else t0 * ratio
     recorded = result.get("T_M_over_T0")  # results written before result.json had the key are taken as they are
     if recorded is not None and abs(ratio / recorded - 1) > T_M_AGREEMENT:
-        raise SkipRun(f"{files['history_separate.csv'].name}: line {line} gives T_M/T_0 = {ratio:.10g}, "
-                      f"result.json {recorded:.10g}: the history is not the one this run wrote")
+        raise SkipRun(f"{files['history_separate.csv'].name}: T_M/T_0 = {ratio:.10g} from {lines}, but result.json "
+                      f"has {recorded:.10g}: the history is not the one this run wrote")
     mu_m = cfg.material.friction
     theta, R, L = twist.twist_angle, twist.radius, twist.length
     H = float(model.hercules_number(model.MU_OVER_MU_M_SIMULATION * mu_m, theta, R, L))

@@ -35,11 +35,18 @@ def _groups(table):
 
 def plot_histories(rows, ax=None):
     """Applied tension t/t_0 against time (force mode) or grip force T/T_0 against grip
-    displacement (displacement mode), one curve per run (the paper's fig. 1d)."""
+    displacement (displacement mode), one curve per run (the paper's fig. 1d). The runs
+    must share one separation mode: time and displacement make different axes."""
+    from .analysis import shown_twist
+
+    modes = {r["separation"] for r in rows}
+    if len(modes) > 1:
+        raise ValueError(f"plot_histories: runs of separation modes {sorted(modes)}: draw each mode on its own axes")
     ax = _axes(ax)
+    probed = False
     for r in rows:
         h = r["_history"]
-        label = f"{r['theta_turns']:.2g} turns, $\\mu_m$ = {r['mu_m']:g}"
+        label = f"{shown_twist(r)['theta_turns']:.2g} turns, $\\mu_m$ = {r['mu_m']:g}"
         if r["separation"] == "force":
             time_ms = (h["time"] - h["time"].iloc[0]) * 1e3
             if "phase" in h and (h["phase"] == "probe").any():
@@ -47,14 +54,19 @@ def plot_histories(rows, ax=None):
                 probe = (h["phase"] == "probe").to_numpy()
                 line, = ax.plot(time_ms[~probe], h["t_over_t0"][~probe], label=label)
                 ax.plot(time_ms[probe], h["t_over_t0"][probe], "--", lw=0.8, color=line.get_color())
+                probed = True
             else:
                 ax.plot(time_ms, h["t_over_t0"], label=label)
-            ax.set_xlabel("time since separation began $\\tau$ (ms); dashed: fast probe")
-            ax.set_ylabel("applied tension $t/t_0$")
         else:
             ax.plot(h["displacement"] * 1e3, h["T_over_T0"], label=label)
-            ax.set_xlabel("grip displacement (mm)")
-            ax.set_ylabel("grip force $T/T_0$")
+    if modes == {"displacement"}:
+        ax.set_xlabel("grip displacement (mm)")
+        ax.set_ylabel("grip force $T/T_0$")
+    else:
+        ax.set_xlabel("time since separation began $\\tau$ (ms)")
+        ax.set_ylabel("applied tension $t/t_0$")
+    if probed:
+        ax.set_title("dashed: fast probe", fontsize=7)
     if len(rows) <= 8:  # beyond that a legend would cover the curves
         ax.legend(fontsize=6)
     return ax
@@ -158,6 +170,8 @@ def plot_tension_exponents(exponents, ax=None):
     import pandas as pd
 
     ax = _axes(ax)
+    # an untwisted fibre has no pitch, so no point: a mu_m with no point has no legend entry
+    exponents = exponents[np.isfinite(exponents["r_over_p2"]) & np.isfinite(exponents["dlnt_dz"])]
     x = np.linspace(0, (float(np.nanmax(exponents["r_over_p2"])) if len(exponents) else 1.0) * 1.05, 50)
     for k, (mu, e) in enumerate(exponents.groupby("mu_m")):
         colour = f"C{k}"
@@ -194,25 +208,34 @@ def save(ax, path: Path, dpi: int = 300) -> list[Path]:
 
 
 def analysis_figures(analysis, out: Path) -> list[Path]:
-    """Every figure of an analysis into ``out``; returns the PNG paths."""
+    """Every figure of an analysis into ``out``; returns the PNG paths. An untwisted run's
+    twist, gamma and H are plotted as 0 (:func:`yarnmd.analysis.shown_twist`). Fig. 1(d) is
+    drawn per separation mode: fig1d_histories, and fig1d_histories_displacement beside it
+    when force and displacement runs are analysed together."""
     import pandas as pd
 
+    from .analysis import shown_twist
+
     made = []
-    made += save(plot_histories(analysis.rows), out / "fig1d_histories")[:1]
-    made += save(plot_peak_against_twist(analysis.table), out / "fig1e_peak_vs_twist")[:1]
-    table = analysis.table[analysis.table["fibres"] == "continuous"]
+    by_mode = {mode: [r for r in analysis.rows if r["separation"] == mode] for mode in ("force", "displacement")}
+    by_mode = {mode: rows for mode, rows in by_mode.items() if rows}
+    for k, (mode, rows) in enumerate(by_mode.items()):
+        made += save(plot_histories(rows), out / ("fig1d_histories" if k == 0 else f"fig1d_histories_{mode}"))[:1]
+    shown = shown_twist(analysis.table)
+    made += save(plot_peak_against_twist(shown), out / "fig1e_peak_vs_twist")[:1]
+    table = shown[shown["fibres"] == "continuous"]
     if len(table):
         made += save(plot_against_gamma_squared(table), out / "fig2a_ln_vs_gamma2")[:1]
         if table["L_over_R_nominal"].round(6).nunique() > 1:  # runs built at different L/R
             made += save(plot_against_length(table), out / "fig2b_ln_vs_L_over_R")[:1]
         made += save(plot_collapse(table, analysis.fit), out / "fig2c_collapse")[:1]
-    staple = analysis.table[analysis.table["fibres"] == "staple"]
+    staple = shown[shown["fibres"] == "staple"]
     if len(staple):
         made += save(plot_staple(staple), out / "eq7b_staple")[:1]
     most = max(analysis.rows, key=lambda r: abs(r["theta"]))
     made += save(plot_yarn(*most["_positions"]), out / "fig2g_yarn")[:1]
     exps = [r["_exponents"].assign(run=r["run"], mu_m=r["mu_m"]) for r in analysis.rows
-            if "_exponents" in r and r["theta"] > 0]
+            if "_exponents" in r and shown_twist(r)["theta"] > 0]
     if exps:
         made += save(plot_tension_exponents(pd.concat(exps, ignore_index=True)), out / "eq5_tension_exponents")[:1]
     return made
@@ -281,7 +304,8 @@ def plot_measured_against_gamma_squared(experiments, ax=None):
         out = rows[rows["capped_by_rupture"]]
         ax.plot(out["gamma"] ** 2, out["ln_T_M_over_T0"], "x", ms=4, color=colour)
     _fit_lines(ax, experiments.fits, "fig2a", float((table["gamma"] ** 2).max()) * 1.05, colours)
-    ax.set_xlabel("$\\gamma^2 = (R\\theta/L)^2$; x: broken at the peak, not fitted")
+    ax.set_xlabel("$\\gamma^2 = (R\\theta/L)^2$")
+    ax.set_title("x: broken at the peak, not fitted", fontsize=7)
     ax.set_ylabel("$\\ln(T_M/T_0)$")
     _legend(ax)
     return ax
