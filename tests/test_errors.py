@@ -100,8 +100,8 @@ def test_a_result_json_that_is_not_an_object_is_skipped_naming_it(in_tmp, capsys
     captured = capsys.readouterr()
     assert "Traceback" not in captured.err
     assert f"result.json is JSON but {kind}, not the object yarnmd writes" in captured.out + captured.err
-    skipped = json.loads((in_tmp / "out" / "fit.json").read_text())["skipped"]
-    assert skipped[0]["reason"] == f"result.json is JSON but {kind}, not the object yarnmd writes"
+    assert f"skipped r: result.json is JSON but {kind}, not the object yarnmd writes\n" in captured.err
+    assert not (in_tmp / "out").exists()  # nothing analysed, nothing written
 
 
 def test_a_run_whose_state_json_is_not_an_object_fails_in_one_line(in_tmp, capsys):

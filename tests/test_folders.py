@@ -86,8 +86,9 @@ def test_analyze_refuses_a_result_whose_folder_was_rebuilt(in_tmp, capsys):
     build(load_config(overrides=TINY + ["protocol.twist_turns=0"]), "r2")
     for name, data in keep.items():
         (in_tmp / "r2" / name).write_bytes(data)
+    capsys.readouterr()
     assert main(["analyze", "r2", "-o", "out", "--no-figures", "--json"]) == 1
-    reason = json.loads((in_tmp / "out" / "fit.json").read_text())["skipped"][0]["reason"]
+    reason = capsys.readouterr().err.splitlines()[0].removeprefix("skipped r2: ")
     new = config_hash(load_config(in_tmp / "r2" / "config.toml"))
     assert reason == (f"result.json is of another config (hash {result['config_hash']}) than config.toml (hash "
                       f"{new}): the folder was rebuilt after its run; run it again")

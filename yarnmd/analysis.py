@@ -12,7 +12,10 @@ No LAMMPS here. For each run folder:
   of the grip force averaged over 2 L/c (:func:`yarnmd.measure.peak_tension`), for a
   staple yarn the tension across the separation plane;
 - the tension profile along each fibre comes from ``separate_end_bonds.dump`` (see
-  :mod:`yarnmd.tension`).
+  :mod:`yarnmd.tension`);
+- every file is checked before it is used (:mod:`yarnmd.run_output`: whole lines, finite
+  numbers, the types yarnmd writes), and T_M/T_0 from the history against result.json's
+  to T_M_AGREEMENT, so a damaged or edited file skips the run with one line, never a wrong row.
 
 Across runs, :func:`fit_twist_law` fits ln(T_M/T_0) = alpha mu_m theta^2 R / L through the
 origin and compares alpha with the paper's simulation value 0.75 x 1.13 = 0.85.
