@@ -104,7 +104,9 @@ def layer_summary(table: pd.DataFrame, radius: float, ends: float = 0.1) -> pd.D
 
     Beads within ``ends`` (a fraction of the yarn's length) of either end are left out: the
     grips and the end forces act there. Columns: layer, beads, own, load, load_other,
-    contacts, kappa, load_over_own (the medians, N/m where a load).
+    contacts, kappa, load_over_own (the medians, N/m where a load), and kappa_of_sums =
+    mu_m sum(load_other) / sum(own) over the layer's beads, the layer's frictional line load
+    over its own confinement (``friction`` of the table's kappa, recovered from it).
     """
     z0, z1 = table["z"].min(), table["z"].max()
     span = z1 - z0
@@ -117,5 +119,6 @@ def layer_summary(table: pd.DataFrame, radius: float, ends: float = 0.1) -> pd.D
         rows.append({"layer": name, "beads": len(group), "own": group["own"].median(),
                      "load": group["load"].median(), "load_other": group["load_other"].median(),
                      "contacts": group["contacts"].median(), "kappa": group["kappa"].median(),
-                     "load_over_own": (group["load"] / group["own"]).median()})
+                     "load_over_own": (group["load"] / group["own"]).median(),
+                     "kappa_of_sums": float((group["kappa"] * group["own"]).sum() / group["own"].sum())})
     return pd.DataFrame(rows)
