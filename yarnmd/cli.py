@@ -295,6 +295,8 @@ def run_experiment(args) -> int:
         raise UsageError(f"experiment: -o {str(out)!r} is a file; -o names a folder for results.csv, fits.json, "
                          "figures and report.md")
     e = Experiments(args.manifest).compute()
+    for note in e.notes:  # per file: the columns read, the encoding, a flipped sign
+        print(note, file=sys.stderr if args.json else sys.stdout)
     report = write_experiments(e, out, figures=not args.no_figures, simulations=args.simulations)
     if args.json:
         for record in e.json_records():

@@ -1,57 +1,39 @@
 """Force-displacement curves as tensile testers export them: read one, write one.
 
-No LAMMPS and no physics here: a file in, SI arrays out (and back). A tester's export is
-a text table with, above the numbers, some lines of test metadata, a row of column names
-and often a row of units; the numbers are separated by commas, semicolons, tabs or spaces,
-and written with a decimal point or a decimal comma. :func:`read_curve` finds the layout
-itself:
+No LAMMPS and no physics here: a file in, SI arrays out (and back). :mod:`yarnmd.testers`
+reads the file's encoding, layout and blocks of numbers; :func:`read_curve` then picks
 
-- the separator and the decimal mark are the first of (;  ,), (;  .), (tab ,), (tab .),
-  (spaces .), (spaces ,), (comma .) under which the last lines of the file split into
-  the same number (>= 2) of numbers;
-- the numbers run from the first line of numbers to the last (a row between them that
-  does not parse is an error naming its line, never skipped); lines above are the header,
-  lines below (an "end of test") are ignored;
-- the column names are the last non-numeric line above the numbers with as many fields;
-  the line between it and the numbers, if any, is the units row; a name may instead
-  carry its unit, as in ``Load (N)`` or ``Force[kN]``;
-- a column is chosen by its name (case-insensitive, with or without its unit) or by its
-  1-based position; its unit is the manifest's, or the file's, and the two must agree.
+- the block: the only one that has both columns, or the manifest's ``specimen`` (its
+  name or its position from 1) where a file holds several specimens or blocks;
+- the two columns: by the manifest's name (case-insensitive, with or without its unit) or
+  1-based position, or else by the names testers give them (:data:`FORCE_NAMES`,
+  :data:`DISPLACEMENT_NAMES`, in English, German, French, Italian, Polish and Japanese); a
+  name met by two columns is refused, and the choice is said in :attr:`Curve.notes`;
+- their units: the manifest's, or the file's, and the two must agree.
 
-pandas parses the numbers. Every error is a :class:`CurveError` of one line that names the
-file and the line, the column or the unit at fault.
+Every sample must be a finite number: a ``nan``, an ``inf`` or an empty cell is refused in
+one line naming the file, the line and the value. A force negative throughout (a frame
+that records tension as negative) has its sign flipped, and a displacement that only
+decreases too, each with a note. Every error is a :class:`CurveError` of one line.
 """
 
 from __future__ import annotations
 
-import io
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
-from .errors import YarnmdError
+from .errors import CurveError  # noqa: F401 (raised here; defined in errors for yarnmd.testers)
+from .testers import FORCE_UNITS, LENGTH_UNITS, MIN_ROWS, Block, read_export, split_name, unit_key
 
-#: Length units a tester writes, in m.
-LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "in": 0.0254}
-#: Force units a tester writes, in N.
-FORCE_UNITS = {"N": 1.0, "kN": 1e3, "mN": 1e-3, "cN": 1e-2, "gf": 9.80665e-3, "kgf": 9.80665, "lbf": 4.4482216152605}
-
-#: (separator, decimal mark) tried in this order; None is any run of spaces or tabs.
-LAYOUTS = [(";", ","), (";", "."), ("\t", ","), ("\t", "."), (None, "."), (None, ","), (",", ".")]
-#: A curve needs at least this many rows to have a peak.
-MIN_ROWS = 20
-
-_STARTS_LIKE_A_NUMBER = re.compile(r'^\s*["\']?[-+]?[.,]?\d')
-_UNIT_IN_NAME = re.compile(r"^(.*?)\s*[\(\[]\s*([^()\[\]]+?)\s*[\)\]]\s*$")
-
-
-class CurveError(YarnmdError, ValueError):
-    """A curve file that cannot be read as asked; the message names the file and what is wrong."""
-
-    exit_status = 2
+#: The names testers give the force column, lower case, without units.
+FORCE_NAMES = ("load", "force", "kraft", "standardkraft", "carico", "forza", "charge", "obciążenie", "siła",
+               "試験力")
+#: The names testers give the displacement column, lower case, without units.
+DISPLACEMENT_NAMES = ("extension", "displacement", "crosshead", "stroke", "traversenweg", "verformung", "weg",
+                      "corsa", "spostamento", "déplacement", "przemieszczenie", "ストローク")
 
 
 @dataclass(frozen=True)
@@ -64,120 +46,125 @@ class Curve:
     columns: tuple[str, str]          # the names of the two columns read
     units: tuple[str, str]            # their units as written (or as the manifest gave them)
     header: list[str] = field(default_factory=list)  # the lines above the numbers
+    lines: np.ndarray | None = None   # the 1-based file line of each sample, shape (n,)
+    notes: tuple[str, ...] = ()       # what was chosen or changed, one line each
+    encoding: str = "utf-8"
+    software: str | None = None       # as the file's header names it
 
 
-def _fields(line: str, sep: str | None) -> list[str]:
-    parts = line.split(sep) if sep is not None else line.split()
-    return [p.strip().strip('"').strip("'").strip() for p in parts]
-
-
-def _number(text: str, decimal: str) -> bool:
-    if decimal == ",":
-        if "." in text:
-            return False
-        text = text.replace(",", ".")
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _numeric(line: str, sep: str | None, decimal: str, width: int | None = None) -> bool:
-    f = _fields(line, sep)
-    return len(f) >= 2 and (width is None or len(f) == width) and all(_number(x, decimal) for x in f)
-
-
-def _layout(name: str, lines: list[str]) -> tuple[str | None, str, int]:
-    # the last lines that start like a number (a trailer such as "End of test" is not one)
-    tail = [ln for ln in lines if _STARTS_LIKE_A_NUMBER.match(ln)][-10:]
-    for sep, decimal in LAYOUTS:
-        widths = {len(_fields(ln, sep)) for ln in tail}
-        if len(widths) == 1 and all(_numeric(ln, sep, decimal) for ln in tail):
-            return sep, decimal, widths.pop()
-    if not tail:
-        raise CurveError(f"{name}: no line of numbers in it (it is empty or holds only text)")
-    raise CurveError(f"{name}: its last lines of numbers are not a table (fields separated by ';', ',', tabs or "
-                     f"spaces, with a decimal point or comma): {tail[-1][:60]!r}")
-
-
-def _unit_key(unit: str, table: dict) -> str | None:
-    u = unit.strip().strip("()[]").strip()
-    for key in table:
-        if u == key or u.lower() == key.lower() and key not in ("mN", "MN"):
-            return key
-    return None
-
-
-def _split_name(name: str) -> tuple[str, str | None]:
-    m = _UNIT_IN_NAME.match(name)
-    return (m.group(1), m.group(2)) if m else (name, None)
-
-
-def read_curve(path: str | Path, displacement: str | int, force: str | int, displacement_unit: str | None = None,
-               force_unit: str | None = None) -> Curve:
+def read_curve(path: str | Path, displacement: str | int | None = None, force: str | int | None = None,
+               displacement_unit: str | None = None, force_unit: str | None = None,
+               specimen: str | int | None = None) -> Curve:
     """Read one test's displacement and force columns from a tester's export (see the module doc).
 
-    displacement, force: a column name or its 1-based position; the units are the
-    manifest's (``mm``, ``N``, ...: the keys of LENGTH_UNITS and FORCE_UNITS) or, when
-    None, the file's own.
+    displacement, force: a column name or its 1-based position, or None to find it by its
+    name; units: the manifest's (``mm``, ``N``, ...: the keys of LENGTH_UNITS and
+    FORCE_UNITS) or, when None, the file's own; specimen: a block's name or 1-based position.
     """
-    path = Path(path)
-    name = path.name
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise CurveError(f"{path}: no such file") from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        text = raw.decode("latin-1")  # Windows testers write cp1252 (a µ, a °)
-    lines = text.splitlines()
-    sep, decimal, width = _layout(name, lines)
-    numeric = [_numeric(ln, sep, decimal, width) for ln in lines]
-    start = numeric.index(True)
-    last = len(numeric) - 1 - numeric[::-1].index(True)
-    for i in range(start, last + 1):
-        if lines[i].strip() and not numeric[i]:
-            f = _fields(lines[i], sep)
-            what = (f"has {len(f)} fields, not {width}" if len(f) != width else
-                    f"{next(x for x in f if not _number(x, decimal))!r} is not a number")
-            raise CurveError(f"{name}: line {i + 1}: {what} (the numbers run from line {start + 1} to {last + 1})")
-    header = lines[:start]
-    names, units = _header_rows(header, sep, decimal, width)
-    columns = []
-    for role, wanted, unit, table in (("displacement", displacement, displacement_unit, LENGTH_UNITS),
-                                      ("force", force, force_unit, FORCE_UNITS)):
-        columns.append(_column(name, role, wanted, unit, table, names, units, width))
-    data = pd.read_csv(io.StringIO("\n".join(lines[start:last + 1])), sep=sep if sep is not None else r"\s+",
-                       decimal=decimal, header=None, engine="python", skip_blank_lines=True, quotechar='"')
-    if len(data) < MIN_ROWS:
-        raise CurveError(f"{name}: {len(data)} rows of numbers; a curve needs at least {MIN_ROWS}")
-    (di, dname, dunit), (fi, fname, funit) = columns
-    x = data.iloc[:, di].to_numpy(float) * LENGTH_UNITS[dunit]
-    f = data.iloc[:, fi].to_numpy(float) * FORCE_UNITS[funit]
-    return Curve(path=path, displacement=x, force=f, columns=(dname, fname), units=(dunit, funit), header=header)
+    export = read_export(path)
+    name = export.path.name
+    what = "specimens" if export.side_by_side or len(export.blocks) > 1 and not _mts_blocks(export) else "blocks"
+    wanted = ((displacement, displacement_unit, LENGTH_UNITS, DISPLACEMENT_NAMES),
+              (force, force_unit, FORCE_UNITS, FORCE_NAMES))
+    if specimen is not None:
+        k = _pick(name, export.blocks, specimen, what)
+        block = export.blocks[k]
+        columns = [_column(name, role, w, u, t, vocab, block) for role, (w, u, t, vocab) in
+                   zip(("displacement", "force"), wanted)]
+    else:
+        found, first_error = [], None
+        for k, block in enumerate(export.blocks):
+            try:
+                found.append((k, block, [_column(name, role, w, u, t, vocab, block) for role, (w, u, t, vocab) in
+                                         zip(("displacement", "force"), wanted)]))
+            except CurveError as exc:
+                first_error = first_error or exc
+        if not found:
+            raise first_error
+        if len(found) > 1:
+            raise CurveError(f"{name}: holds {len(found)} {what} with these columns ("
+                             + ", ".join(f"{k + 1}: {b.label!r}" for k, b, _ in found)
+                             + f"); choose one with specimen = 1 to {len(export.blocks)} (or its name) in the manifest")
+        k, block, columns = found[0]
+    if len(block.values) < MIN_ROWS:
+        raise CurveError(f"{name}: {block.label!r} has {len(block.values)} rows of numbers; a curve needs at least "
+                         f"{MIN_ROWS}")
+    (di, dname, dunit, dauto), (fi, fname, funit, fauto) = columns
+    x = _finite(name, block, di, "displacement", dunit, LENGTH_UNITS)
+    f = _finite(name, block, fi, "force", funit, FORCE_UNITS)
+    where = f"{what[:-1]} {k + 1} of {len(export.blocks)} ({block.label!r}), " if len(export.blocks) > 1 else ""
+    how = "found by their names" if dauto and fauto else "found by its name" if dauto or fauto else "as named"
+    notes = [f"{name}: {where}columns {dname!r} ({dunit}) and {fname!r} ({funit}), {how}; read as {export.encoding}"
+             + (f", {export.software}" if export.software else "") + f"; {export.layout}"]
+    if f.min() < 0 and f.max() <= 0.1 * -f.min():
+        notes.append(f"{name}: the force {fname!r} is negative throughout (from {f.min():.4g} to {f.max():.4g} N): "
+                     "read as a tension, its sign flipped")
+        f = -f
+    travel = x - x[0]
+    if travel.min() < 0 and travel.max() <= 0.1 * -travel.min():
+        notes.append(f"{name}: the displacement {dname!r} decreases throughout: its sign flipped")
+        x = -x
+    return Curve(path=export.path, displacement=x, force=f, columns=(dname, fname), units=(dunit, funit),
+                 header=block.header, lines=block.lines, notes=tuple(notes), encoding=export.encoding,
+                 software=export.software)
 
 
-def _header_rows(header, sep, decimal, width) -> tuple[list[str] | None, list[str] | None]:
-    """(names, units) from the lines above the numbers; None where the file has none."""
-    rows = [_fields(ln, sep) for ln in header if ln.strip()][-2:]
-    rows = [r for r in rows if len(r) == width and not all(_number(x, decimal) for x in r)]
-
-    def unit_like(u: str) -> bool:
-        return (not u.strip("()[] ") or u.strip().startswith(("(", "[")) or _unit_key(u, LENGTH_UNITS) is not None
-                or _unit_key(u, FORCE_UNITS) is not None or u.strip() in ("s", "min", "%"))
-
-    if len(rows) == 2 and all(unit_like(u) for u in rows[1]):
-        return rows[0], rows[1]
-    if rows:
-        return rows[-1], None
-    return None, None
+def _mts_blocks(export) -> bool:
+    """Whether the blocks are an MTS 793 file's (of different widths), not specimens."""
+    return len({b.width for b in export.blocks}) > 1
 
 
-def _column(name, role, wanted, unit, table, names, units, width) -> tuple[int, str, str]:
-    """(0-based index, name, unit key) of one column; CurveError naming the file otherwise."""
-    if isinstance(wanted, int) and not isinstance(wanted, bool):
+def _pick(name: str, blocks: list[Block], specimen, what: str) -> int:
+    labels = ", ".join(f"{k + 1}: {b.label!r}" for k, b in enumerate(blocks))
+    if isinstance(specimen, int):
+        if not 1 <= specimen <= len(blocks):
+            raise CurveError(f"{name}: specimen = {specimen}: the file holds {len(blocks)} {what} ({labels})")
+        return specimen - 1
+    hits = [k for k, b in enumerate(blocks) if b.label.strip().lower() == str(specimen).strip().lower()]
+    if len(hits) != 1:
+        raise CurveError(f"{name}: specimen = {specimen!r}: {'no' if not hits else len(hits)} {what} of that name; "
+                         f"its {what} are {labels}")
+    return hits[0]
+
+
+def _finite(name: str, block: Block, index: int, role: str, unit: str, table: dict) -> np.ndarray:
+    """One column in SI units; CurveError on the first sample that is not a finite number."""
+    raw = block.values[:, index]
+    si = raw * table[unit]
+    bad = np.flatnonzero(~np.isfinite(si))
+    if bad.size:
+        i = int(bad[0])
+        value = "an empty cell" if np.isnan(raw[i]) and not np.isfinite(raw[i]) else f"{raw[i]:g} {unit}"
+        raise CurveError(f"{name}: line {block.lines[i]}: the {role} is {value}: every sample must be a finite "
+                         f"number ({bad.size} such sample{'s' if bad.size > 1 else ''} in the file)")
+    return si
+
+
+def _by_name(name: str, role: str, names: list[str] | None, width: int, vocab) -> int:
+    """The column named like a ``role`` column by testers; CurveError if none or several."""
+    if names is None:
+        raise CurveError(f"{name}: no row of column names above the numbers; give {role}_column in the manifest "
+                         f"by its position (1 to {width})")
+    plain = [" ".join(split_name(n)[0].lower().split()) for n in names]
+    hits = [i for i, p in enumerate(plain) if p in vocab] or [
+        i for i, p in enumerate(plain) if any(re.search(rf"(?<!\w){re.escape(t)}(?!\w)", p) for t in vocab)]
+    if not hits:
+        raise CurveError(f"{name}: no column is named like a {role} ({', '.join(vocab[:5])}, ...); its columns are "
+                         + ", ".join(repr(n) for n in names) + f"; give {role}_column in the manifest")
+    if len(hits) > 1:
+        raise CurveError(f"{name}: {len(hits)} columns could be the {role}: " + ", ".join(repr(names[i]) for i in hits)
+                         + f"; give {role}_column in the manifest")
+    return hits[0]
+
+
+def _column(name, role, wanted, unit, table, vocab, block: Block) -> tuple[int, str, str, bool]:
+    """(0-based index, name, unit key, found by its name) of one column of ``block``;
+    CurveError naming the file otherwise."""
+    names, units, width = block.names, block.units, block.width
+    auto = wanted is None
+    if auto:
+        index = _by_name(name, role, names, width, vocab)
+    elif isinstance(wanted, int) and not isinstance(wanted, bool):
         if not 1 <= wanted <= width:
             raise CurveError(f"{name}: {role} column {wanted}: the file has {width} columns (1 to {width})")
         index = wanted - 1
@@ -185,7 +172,7 @@ def _column(name, role, wanted, unit, table, names, units, width) -> tuple[int, 
         if names is None:
             raise CurveError(f"{name}: no row of column names above the numbers; give the {role} column by its "
                              f"position (1 to {width})")
-        plain = [_split_name(n)[0].lower() for n in names]
+        plain = [split_name(n)[0].lower() for n in names]
         key = str(wanted).strip().lower()
         hits = [i for i, n in enumerate(names) if n.lower() == key] or [i for i, p in enumerate(plain) if p == key]
         if not hits:
@@ -193,24 +180,24 @@ def _column(name, role, wanted, unit, table, names, units, width) -> tuple[int, 
                              + ", ".join(repr(n) for n in names))
         index = hits[0]
     column = names[index] if names else f"column {index + 1}"
-    in_file = units[index] if units else (_split_name(names[index])[1] if names else None)
-    file_key = _unit_key(in_file, table) if in_file else None
+    in_file = units[index] if units else (split_name(names[index])[1] if names else None)
+    file_key = unit_key(in_file, table) if in_file else None
     if in_file and in_file.strip("()[] ") and file_key is None and unit is None:
         raise CurveError(f"{name}: column {column!r} is in {in_file!r}, which yarnmd does not know as a "
                          f"{'length' if table is LENGTH_UNITS else 'force'}; allowed: {', '.join(table)}")
     if unit is not None:
-        given = _unit_key(unit, table)
+        given = unit_key(unit, table)
         if given is None:
             raise CurveError(f"{name}: {role}_unit = {unit!r} is not a {'length' if table is LENGTH_UNITS else 'force'}"
                              f" unit; allowed: {', '.join(table)}")
         if file_key is not None and file_key != given:
             raise CurveError(f"{name}: column {column!r} is in {file_key} by the file, but the manifest says "
                              f"{role}_unit = {unit!r}")
-        return index, column, given
+        return index, column, given, auto
     if file_key is None:
         raise CurveError(f"{name}: the unit of column {column!r} is not in the file; give {role}_unit in the "
                          f"manifest (one of {', '.join(table)})")
-    return index, column, file_key
+    return index, column, file_key, auto
 
 
 def write_curve(path: str | Path, displacement, force, header: list[str] | None = None, time=None) -> Path:

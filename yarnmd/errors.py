@@ -37,6 +37,12 @@ class GeometryError(YarnmdError):
     exit_status = 2
 
 
+class CurveError(YarnmdError, ValueError):
+    """A tester's export that cannot be read as asked; the message names the file and what is wrong."""
+
+    exit_status = 2
+
+
 class UsageError(YarnmdError):
     """A command-line argument is not allowed (for example an output folder that is a file)."""
 

@@ -47,268 +47,12 @@ import pandas as pd
 
 from . import model
 from .curves import Curve, CurveError, read_curve
-from .measure import largest_running_mean
-from .errors import YarnmdError
 from .fits import slope_through_origin
+from .manifest import FIELDS, ManifestError, TractionTest, read_manifest  # noqa: F401 (the manifest's API)
+from .peaks import Peak, find_peak, isolated_spikes, line_fit, running_mean  # noqa: F401 (the peak's API)
 
 #: mu = 0.63 mu_m for the paper's laboratory yarns (after eq. 2).
 PAPER_MU_OVER_MU_M_LABORATORY = 0.63
-#: The parabola is fitted where the running mean is within this fraction of its maximum.
-PEAK_CAP = 0.02
-
-#: Every field a manifest may set: (type, default, what). Series and defaults may set any
-#: but ``file``; a test's own value wins over its series', a series' over the defaults'.
-FIELDS = {
-    "file": (str, None, "the tester's export, relative to the manifest"),
-    "name": (str, None, "a name (a test's default: its file name without folder and suffix)"),
-    "fibre": (str, "", "the fibre, for the labels (cotton, flax, ...)"),
-    "n_fibres": (int, None, "N, the number of fibres (strings) in the yarn, both brushes"),
-    "fibre_diameter_mm": (float, None, "d, the fibre diameter in mm (for the packing fraction of a simulation)"),
-    "radius_mm": (float, None, "R, the yarn radius in mm"),
-    "length_mm": (float, None, "L, the overlap length of the two brushes in mm"),
-    "twist_turns": (float, None, "theta / 2 pi, the twist in turns"),
-    "friction": (float, None, "mu_m, the fibre-fibre friction coefficient, if known"),
-    "speed_mm_per_min": (float, None, "the test speed in mm/min (the paper: 50)"),
-    "T0_N": (float, None, "T_0 in N, when it is known from elsewhere (else: the zero-twist tests, or the fit)"),
-    "displacement_column": ((str, int), None, "the displacement column: its name, or its position from 1"),
-    "force_column": ((str, int), None, "the force column: its name, or its position from 1"),
-    "displacement_unit": (str, None, "its unit (m, cm, mm, um, in), if the file does not say"),
-    "force_unit": (str, None, "its unit (N, kN, mN, cN, gf, kgf, lbf), if the file does not say"),
-    "smoothing": (int, 11, "samples in the running mean that finds the peak and the rupture"),
-    "rupture_drop": (float, 0.15, "a rupture is a fall of the force by this fraction of T_M within `smoothing` "
-                                  "samples"),
-    "peak": (str, "parabola", "'parabola' (the vertex of a fit to the cap) or 'running_mean' (its largest value)"),
-}
-REQUIRED = ["file", "n_fibres", "radius_mm", "length_mm", "twist_turns", "displacement_column", "force_column"]
-
-
-class ManifestError(YarnmdError, ValueError):
-    """A manifest that cannot be used; the message names the file, the test and the field."""
-
-    exit_status = 2
-
-
-# ---------------------------------------------------------------------------------------
-# the manifest
-
-@dataclass(frozen=True)
-class TractionTest:
-    """One traction test as the manifest describes it: ``values``, every field of FIELDS, in
-    the manifest's units (mm, mm/min, N); ``radius``, ``length`` and ``twist_angle`` in m and rad."""
-
-    series: str
-    name: str
-    path: Path
-    values: dict  # every field of FIELDS, resolved
-
-    @property
-    def radius(self) -> float:
-        return self.values["radius_mm"] * 1e-3
-
-    @property
-    def length(self) -> float:
-        return self.values["length_mm"] * 1e-3
-
-    @property
-    def twist_angle(self) -> float:
-        return 2 * math.pi * self.values["twist_turns"]
-
-
-def _check(where: str, key: str, value, manifest: str):
-    if key not in FIELDS:
-        raise ManifestError(f"{manifest}: {where}: unknown field {key!r}; known: {', '.join(FIELDS)}")
-    kind, _, what = FIELDS[key]
-    kinds = kind if isinstance(kind, tuple) else (kind,)
-    ok = (isinstance(value, kinds) and not isinstance(value, bool)) or (float in kinds and isinstance(value, int)
-                                                                         and not isinstance(value, bool))
-    if not ok:
-        names = " or ".join({str: "a string", int: "an integer", float: "a number"}[k] for k in kinds)
-        raise ManifestError(f"{manifest}: {where}: {key} = {value!r}: must be {names} ({what})")
-    if key in ("n_fibres", "smoothing") and value < 1 or key in ("fibre_diameter_mm", "radius_mm", "length_mm",
-                                                                  "speed_mm_per_min", "T0_N") and value <= 0:
-        raise ManifestError(f"{manifest}: {where}: {key} = {value!r}: must be > 0 ({what})")
-    if key in ("twist_turns", "friction") and value < 0:
-        raise ManifestError(f"{manifest}: {where}: {key} = {value!r}: must be >= 0 ({what})")
-    if key == "rupture_drop" and not 0 < value < 1:
-        raise ManifestError(f"{manifest}: {where}: {key} = {value!r}: must be between 0 and 1 ({what})")
-    if key == "peak" and value not in ("parabola", "running_mean"):
-        raise ManifestError(f"{manifest}: {where}: peak = {value!r}: must be 'parabola' or 'running_mean'")
-    return float(value) if kinds == (float,) else value
-
-
-def _table(where: str, raw, manifest: str, file_allowed: bool) -> dict:
-    if not isinstance(raw, dict):
-        raise ManifestError(f"{manifest}: {where}: must be a table of fields, not {raw!r}")
-    out = {}
-    for key, value in raw.items():
-        if key in ("tests", "series"):
-            continue
-        if key == "file" and not file_allowed:
-            raise ManifestError(f"{manifest}: {where}: 'file' belongs to a test ([[series.tests]]), not here")
-        out[key] = _check(where, key, value, manifest)
-    return out
-
-
-def read_manifest(path: str | Path) -> list[TractionTest]:
-    """The tests of a manifest, every field resolved (defaults < series < test)."""
-    from .config import read_toml
-
-    path = Path(path)
-    data = read_toml(path, what="manifest")
-    manifest = path.name
-    unknown = set(data) - {"defaults", "series"}
-    if unknown:
-        raise ManifestError(f"{manifest}: unknown top-level entry {sorted(unknown)[0]!r}; a manifest has "
-                            "[defaults] and [[series]] (each with its tests)")
-    defaults = {k: d for k, (_, d, _) in FIELDS.items()}
-    defaults.update(_table("[defaults]", data.get("defaults", {}), manifest, file_allowed=False))
-    series_list = data.get("series")
-    if not isinstance(series_list, list) or not series_list:
-        raise ManifestError(f"{manifest}: no [[series]]; each series lists its tests, e.g. "
-                            "tests = [{file = \"a.csv\", twist_turns = 0}]")
-    tests, names = [], set()
-    for k, raw in enumerate(series_list, start=1):
-        if not isinstance(raw, dict):
-            raise ManifestError(f"{manifest}: series {k}: must be a table, not {raw!r}")
-        sname = raw.get("name", f"series {k}")
-        if sname in names:
-            raise ManifestError(f"{manifest}: series {k}: the name {sname!r} is already used by another series")
-        names.add(sname)
-        shared = {**defaults, **_table(f"series {sname!r}", raw, manifest, file_allowed=False)}
-        raw_tests = raw.get("tests")
-        if not isinstance(raw_tests, list) or not raw_tests:
-            raise ManifestError(f"{manifest}: series {sname!r}: no tests; give tests = [{{file = ..., "
-                                "twist_turns = ...}}, ...]")
-        for j, rt in enumerate(raw_tests, start=1):
-            where = f"series {sname!r}, test {j}" + (f" ({rt['file']})" if isinstance(rt, dict) and
-                                                      isinstance(rt.get("file"), str) else "")
-            values = {**shared, **_table(where, rt, manifest, file_allowed=True)}
-            missing = [key for key in REQUIRED if values.get(key) is None]
-            if missing:
-                raise ManifestError(f"{manifest}: {where}: {missing[0]} is missing ({FIELDS[missing[0]][2]})")
-            values["name"] = rt.get("name", Path(values["file"]).stem)
-            tests.append(TractionTest(series=sname, name=values["name"], path=path.parent / values["file"],
-                                      values=values))
-    return tests
-
-
-# ---------------------------------------------------------------------------------------
-# one curve
-
-def running_mean(values: np.ndarray, window: int) -> np.ndarray:
-    """Centred running mean over ``window`` samples, shape (n,); the window shrinks at the ends."""
-    v = np.asarray(values, float)
-    window = max(1, min(window, len(v)))
-    c = np.concatenate([[0.0], np.cumsum(v)])
-    i = np.arange(len(v))
-    lo = np.clip(i - (window - 1) // 2, 0, len(v))
-    hi = np.clip(i + window // 2 + 1, 0, len(v))
-    return (c[hi] - c[lo]) / (hi - lo)
-
-
-def noise_level(force: np.ndarray) -> float:
-    """sigma of the noise on a sampled force, from the median absolute deviation of its
-    successive differences (a smooth curve's own change per sample is far smaller)."""
-    d = np.diff(np.asarray(force, float))
-    return float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(2.0))
-
-
-@dataclass(frozen=True)
-class Peak:
-    """What one curve gives (forces in N, displacements in m from the first row)."""
-
-    T_M: float
-    T_M_error: float
-    displacement_at_peak: float
-    T_r: float            # NaN without a rupture
-    T_r_error: float
-    displacement_at_rupture: float
-    failure_mode: str     # "sliding" or "breaking"
-    capped_by_rupture: bool
-    method: str           # "parabola", "running_mean" or "rupture"
-    noise: float
-
-
-def _line_fit(x, y, at: float) -> tuple[float, float, float]:
-    """(value at ``at``, its standard error, residual std) of y = a + b x by least squares;
-    NaN where there are too few points (two for the value, three for the errors)."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    if len(np.unique(np.round(x, 12))) < 2:
-        return float("nan"), float("nan"), float("nan")
-    A = np.column_stack([np.ones_like(x), x - at])
-    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-    if len(x) < 3:
-        return float(coef[0]), float("nan"), float("nan")
-    s2 = float(np.sum((y - A @ coef) ** 2)) / (len(x) - 2)
-    return float(coef[0]), math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0]), math.sqrt(s2)
-
-
-def _parabola_vertex(x, f) -> tuple[float, float, float] | None:
-    """(vertex value, its standard error, vertex position) of a least-squares parabola
-    through (x, f), or None when it has no maximum inside the points."""
-    if len(x) < 7:
-        return None
-    x0, scale = float(np.mean(x)), float(np.ptp(x)) or 1.0
-    u = (x - x0) / scale
-    A = np.column_stack([np.ones_like(u), u, u * u])
-    coef, *_ = np.linalg.lstsq(A, f, rcond=None)
-    a, b, c = coef
-    if c >= 0:
-        return None
-    uv = -b / (2 * c)
-    if not u.min() <= uv <= u.max():
-        return None
-    s2 = float(np.sum((f - A @ coef) ** 2)) / (len(x) - 3)
-    cov = s2 * np.linalg.inv(A.T @ A)
-    g = np.array([1.0, -b / (2 * c), b * b / (4 * c * c)])
-    return float(a - b * b / (4 * c)), math.sqrt(float(g @ cov @ g)), x0 + uv * scale
-
-
-def find_peak(displacement, force, smoothing: int = 11, rupture_drop: float = 0.15,
-              peak: str = "parabola") -> Peak:
-    """T_M, T_r and the failure mode of one curve (see the module doc)."""
-    x = np.asarray(displacement, float) - float(displacement[0])
-    f = np.asarray(force, float)
-    w = max(1, int(smoothing))
-    sigma = noise_level(f)
-    smooth = running_mean(f, w)
-    # a rupture: the running mean falls by rupture_drop of the largest force within w samples
-    top = float(smooth.max())
-    fall = smooth[w:] - smooth[:-w] if len(f) > w else np.array([])
-    falls = np.flatnonzero(fall < -rupture_drop * top)
-    T_r = T_r_err = x_r = float("nan")
-    end = len(f)
-    if falls.size:
-        i = int(falls[0])
-        span = np.arange(i, min(i + 2 * w + 1, len(f) - 1))
-        j = int(span[np.argmin(f[span + 1] - f[span])])  # the force falls between samples j and j + 1
-        lo = max(0, j - w + 1)
-        if j - lo >= 2:
-            T_r, T_r_err, _ = _line_fit(x[lo:j + 1], f[lo:j + 1], at=x[j])
-        else:
-            T_r, T_r_err = float(np.mean(f[lo:j + 1])), float("nan")
-        x_r, end = float(x[j]), j + 1
-    s = smooth[:end]
-    k = int(np.argmax(s))
-    cap_depth = max(PEAK_CAP * s[k], 3 * sigma / math.sqrt(w))
-    lo = k
-    while lo > 0 and s[lo - 1] >= s[k] - cap_depth:
-        lo -= 1
-    hi = k
-    while hi < end - 1 and s[hi + 1] >= s[k] - cap_depth:
-        hi += 1
-    if falls.size and hi >= end - 1 - w // 2:
-        # the yarn broke while the force was still at its peak: T_M is the rupture force
-        return Peak(T_r, T_r_err, x_r, T_r, T_r_err, x_r, "breaking", True, "rupture", sigma)
-    vertex = _parabola_vertex(x[lo:hi + 1], f[lo:hi + 1]) if peak == "parabola" else None
-    if vertex is not None:
-        T_M, T_M_err, x_M, method = *vertex, "parabola"
-    else:
-        # the largest full-window running mean, yarnmd.measure.peak_tension's rule on a run's history
-        T_M, m = largest_running_mean(f[:end], w)
-        T_M_err, x_M, method = sigma / math.sqrt(w), float(x[min(m + w // 2, end - 1)]), "running_mean"
-    return Peak(T_M, T_M_err, x_M, T_r, T_r_err, x_r, "breaking" if falls.size else "sliding", False, method, sigma)
-
 
 # ---------------------------------------------------------------------------------------
 # the fits
@@ -389,6 +133,7 @@ class Experiments:
     manifest: str | Path
     tests: list = field(default_factory=list, init=False)
     curves: dict = field(default_factory=dict, init=False)
+    notes: list = field(default_factory=list, init=False)  # per file: the columns chosen, what was changed
     _table: pd.DataFrame | None = field(default=None, init=False)
     _fits: list = field(default_factory=list, init=False)
 
@@ -399,10 +144,12 @@ class Experiments:
             try:
                 v = t.values
                 curve = read_curve(t.path, v["displacement_column"], v["force_column"], v["displacement_unit"],
-                                   v["force_unit"])
+                                   v["force_unit"], v["specimen"])
+                refuse_spikes(curve)
             except CurveError as exc:
                 errors.append(str(exc))
                 continue
+            self.notes += curve.notes
             self.curves[(t.series, t.name)] = curve
             rows.append(self._row(t, curve))
         if errors:  # every bad file at once, one line each
@@ -477,6 +224,19 @@ class Experiments:
         return hits[0]
 
 
+def refuse_spikes(curve: Curve) -> None:
+    """A CurveError naming the line of the first isolated spike of the force, if it has any
+    (:func:`yarnmd.peaks.isolated_spikes`): one glitch of the tester can move T_M many times."""
+    spikes = isolated_spikes(curve.force)
+    if spikes.size:
+        i = int(spikes[0])
+        near = np.median(curve.force[max(0, i - 2):i + 3])
+        line = f"line {curve.lines[i]}" if curve.lines is not None else f"sample {i + 1}"
+        raise CurveError(f"{curve.path.name}: {line}: the force {curve.force[i]:.6g} N is an isolated spike (its "
+                         f"neighbours are near {near:.4g} N; {spikes.size} such sample{'s' if spikes.size > 1 else ''}"
+                         "); refused: delete the row, or check the tester's signal")
+
+
 def _with_reference_tension(table: pd.DataFrame) -> pd.DataFrame:
     """T_0, its error and source, ln(T_M/T_0) and H for every test (see the module doc).
 
@@ -491,7 +251,7 @@ def _with_reference_tension(table: pd.DataFrame) -> pd.DataFrame:
         sliding = rows[~rows["capped_by_rupture"]]
         zero = sliding[sliding["twist_turns"] == 0]
         x = (sliding["theta"] ** 2 * sliding["R"] / sliding["L"]).to_numpy(float)
-        a, a_err, scatter = _line_fit(x, np.log(sliding["T_M"].to_numpy(float)), at=0.0)
+        a, a_err, scatter = line_fit(x, np.log(sliding["T_M"].to_numpy(float)), at=0.0)
         if rows["T0_given"].notna().any():
             t0, err, src = float(rows["T0_given"].dropna().iloc[0]), 0.0, "given"
         elif len(zero) > 1:
