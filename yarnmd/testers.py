@@ -46,13 +46,19 @@ OTHER_UNITS = {"s", "sec", "ms", "min", "h", "%", "-", "mm/mm", "mpa", "gpa", "k
                "n/tex", "cn/tex", "1", "秒", "hz"}
 #: (separator, decimal mark) tried in this order; None is any run of spaces or tabs.
 LAYOUTS = [(";", ","), (";", "."), ("\t", ","), ("\t", "."), (None, "."), (None, ","), (",", ".")]
+#: The code pages a tester's software writes, where not UTF-8 (a file of mostly digits is too
+#: short a text for charset-normalizer to tell, say, cp1250 from the Baltic cp1257 or cp775).
+ENCODINGS = {"cp1252": "cp1252 (Western, = latin-1 in letters)", "cp1250": "cp1250 (Central European)",
+             "cp1251": "cp1251 (Cyrillic)", "cp1253": "cp1253 (Greek)", "cp1254": "cp1254 (Turkish)",
+             "cp932": "cp932 (Shift-JIS)", "gb18030": "gb18030 (Chinese)", "cp949": "cp949 (Korean)",
+             "big5": "big5 (Chinese)"}
 #: The separators in words.
 SEPARATOR_NAMES = {None: "space", ";": "semicolon", ",": "comma", "\t": "tab"}
 #: A block needs at least this many rows to be a curve.
 MIN_ROWS = 20
 #: Where a header names the software that wrote the file (and its version, if it says).
-SOFTWARE = re.compile(r"(testXpert[^;,\t\"]*|Bluehill[^;,\t\"]*|TestSuite[^;,\t\"]*|TRAPEZIUM[^;,\t\"]*|"
-                      r"MTS ?793[^;,\t\"]*|TestWorks[^;,\t\"]*)", re.IGNORECASE)
+SOFTWARE = re.compile(r"((?:testXpert|Bluehill|(?:MTS )?TestSuite|TRAPEZIUM|MTS ?793|TestWorks)[^;,|\t\"\r\n]*)",
+                      re.IGNORECASE)
 
 _STARTS_LIKE_A_NUMBER = re.compile(r'^\s*["\']?\s*[-+]?[.,]?\d')
 _UNIT_IN_NAME = re.compile(r"^(.*?)\s*(?:[\(\[]\s*([^()\[\]]+?)\s*[\)\]]|\s+in\s+(\S+)|\s+/\s*(\S+))\s*$")
@@ -127,9 +133,10 @@ def refuse_unsupported(name: str, raw: bytes) -> None:
 
 def decode(raw: bytes) -> tuple[str, str]:
     """(text, encoding name): UTF-8 (BOM or not) when the bytes are UTF-8, else what
-    charset-normalizer finds (latin-1 if it finds nothing)."""
+    charset-normalizer finds among the code pages of :data:`ENCODINGS`, the first of them
+    where several read the same text (latin-1 if it finds none)."""
     if raw.startswith(b"\xef\xbb\xbf"):
-        return raw[3:].decode("utf-8", errors="strict"), "utf-8 with BOM"
+        return raw[3:].decode("utf-8"), "utf-8 with BOM"
     if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
         return raw.decode("utf-16"), "utf-16"
     try:
@@ -138,10 +145,11 @@ def decode(raw: bytes) -> tuple[str, str]:
         pass
     from charset_normalizer import from_bytes
 
-    best = from_bytes(raw).best()
+    best = from_bytes(raw, cp_isolation=list(ENCODINGS)).best()
     if best is None:
         return raw.decode("latin-1"), "latin-1 (no encoding detected)"
-    return str(best), best.encoding
+    encoding = next((e for e in ENCODINGS if e in best.could_be_from_charset), best.encoding)
+    return raw.decode(encoding), ENCODINGS.get(encoding, encoding)
 
 
 def split_fields(line: str, sep: str | None) -> list[str]:
@@ -323,5 +331,5 @@ def read_export(path: str | Path) -> Export:
     software = found.group(1).strip(" :") if found else None
     layout = (f"{SEPARATOR_NAMES[sep]}-separated, decimal "
               f"{'comma' if decimal == ',' else 'point'}, {len(blocks)} "
-              + ("specimens side by side" if side else "blocks" if len(blocks) > 1 else "block"))
+              + ("specimens side by side" if side else "blocks one below another" if len(blocks) > 1 else "block"))
     return Export(path, encoding, software, layout, blocks, side)
