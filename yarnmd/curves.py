@@ -96,12 +96,13 @@ def read_curve(path: str | Path, displacement: str | int | None = None, force: s
     how = "found by their names" if dauto and fauto else "found by its name" if dauto or fauto else "as named"
     notes = [f"{name}: {where}columns {dname!r} ({dunit}) and {fname!r} ({funit}), {how}; read as {export.encoding}"
              + (f", {export.software}" if export.software else "") + f"; {export.layout}"]
-    if f.min() < 0 and f.max() <= 0.1 * -f.min():
+    low, high = np.percentile(f, [1, 99])  # not fooled by a spike
+    if low < 0 and high <= 0.1 * -low:
         notes.append(f"{name}: the force {fname!r} is negative throughout (from {f.min():.4g} to {f.max():.4g} N): "
                      "read as a tension, its sign flipped")
         f = -f
-    travel = x - x[0]
-    if travel.min() < 0 and travel.max() <= 0.1 * -travel.min():
+    low, high = np.percentile(x - x[0], [1, 99])
+    if low < 0 and high <= 0.1 * -low:
         notes.append(f"{name}: the displacement {dname!r} decreases throughout: its sign flipped")
         x = -x
     return Curve(path=export.path, displacement=x, force=f, columns=(dname, fname), units=(dunit, funit),
@@ -134,7 +135,7 @@ def _finite(name: str, block: Block, index: int, role: str, unit: str, table: di
     bad = np.flatnonzero(~np.isfinite(si))
     if bad.size:
         i = int(bad[0])
-        value = "an empty cell" if np.isnan(raw[i]) and not np.isfinite(raw[i]) else f"{raw[i]:g} {unit}"
+        value = "an empty cell" if block.empty[i, index] else f"{raw[i]:g} {unit}"
         raise CurveError(f"{name}: line {block.lines[i]}: the {role} is {value}: every sample must be a finite "
                          f"number ({bad.size} such sample{'s' if bad.size > 1 else ''} in the file)")
     return si

@@ -43,7 +43,7 @@ LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm"
 FORCE_UNITS = {"N": 1.0, "kN": 1e3, "mN": 1e-3, "cN": 1e-2, "gf": 9.80665e-3, "kgf": 9.80665, "lbf": 4.4482216152605}
 #: Other units a units row holds (time, strain, stress, temperature).
 OTHER_UNITS = {"s", "sec", "ms", "min", "h", "%", "-", "mm/mm", "mpa", "gpa", "kpa", "pa", "n/mm²", "n/mm2", "°c",
-               "n/tex", "cn/tex", "1", "秒", "hz"}
+               "n/tex", "cn/tex", "1", "秒", "hz", "v", "mv", "c", "k", "rad", "deg", "°"}
 #: (separator, decimal mark) tried in this order; None is any run of spaces or tabs.
 LAYOUTS = [(";", ","), (";", "."), ("\t", ","), ("\t", "."), (None, "."), (None, ","), (",", ".")]
 #: The code pages a tester's software writes, where not UTF-8 (a file of mostly digits is too
@@ -78,6 +78,7 @@ class Block:
     names: list[str] | None
     units: list[str] | None
     header: list[str] = field(default_factory=list)
+    empty: np.ndarray | None = None  # (rows, width): the cells that were empty (NaN in values)
 
     @property
     def width(self) -> int:
@@ -244,6 +245,7 @@ def _runs(name: str, lines: list[str], sep, decimal) -> list[dict]:
         if last is not None and not gap and len(row) == last["width"]:
             last["rows"].append(row)
             last["lines"].append(i + 1)
+            last["empty"].append([not x for x in f])
             continue
         if last is not None and len(last["rows"]) >= 1:
             span = f"(the numbers run from line {last['lines'][0]} to {i + 1})"
@@ -255,7 +257,7 @@ def _runs(name: str, lines: list[str], sep, decimal) -> list[dict]:
                 what = (f"has {len(g)} fields, not {last['width']}" if len(g) != last["width"] else
                         f"{next(x for x in g if to_number(x, decimal) is None)!r} is not a number")
                 raise CurveError(f"{name}: line {j + 1}: {what} {span}")
-        runs.append({"width": len(row), "rows": [row], "lines": [i + 1], "header": gap})
+        runs.append({"width": len(row), "rows": [row], "lines": [i + 1], "header": gap, "empty": [[not x for x in f]]})
         gap = []
     return runs
 
@@ -285,7 +287,7 @@ def _side_by_side(block: Block, header: list[list[str]], used: int) -> list[Bloc
             keep = ~np.all(np.isnan(v), axis=1)
             label = above[s * period] if len(above) > s * period and above[s * period] else f"specimen {s + 1}"
             out.append(Block(label, v[keep], block.lines[keep], names[cols],
-                             block.units[cols] if block.units else None, block.header))
+                             block.units[cols] if block.units else None, block.header, block.empty[keep][:, cols]))
         return out
     return None
 
@@ -322,7 +324,7 @@ def read_export(path: str | Path) -> Export:
                                                                                 decimal) is None]
         names, units, used = header_rows(header, r["width"], decimal)
         block = Block(_label(header, used, k, "block"), np.array(r["rows"], float), np.array(r["lines"]),
-                      names, units, [lines[i] for i in header_lines])
+                      names, units, [lines[i] for i in header_lines], np.array(r["empty"], bool))
         split = _side_by_side(block, header, used)
         side = side or split is not None
         blocks += split or [block]
