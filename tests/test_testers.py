@@ -160,6 +160,9 @@ def _xlsx(path):
     ("test.csv", lambda p: p.write_text("Extension;" + ";".join(f"{i},0" for i in range(50)) + "\nLoad;"
                                         + ";".join(f"{i},5" for i in range(50)) + "\n"),
      r"a transposed table \(one quantity per row, 51 fields across\)"),
+    ("index.csv", lambda p: p.write_text(";".join(map(str, range(40))) + "\nExtension;" + ";".join(["0,1"] * 39)
+                                         + "\nLoad;" + ";".join(["2,5"] * 39) + "\n"),
+     r"a transposed table \(one quantity per row, 40 fields across\)"),  # under a row of sample numbers
 ])
 def test_each_unsupported_layout_is_refused_in_one_line_naming_it(tmp_path, name, write, layout):
     write(tmp_path / name)

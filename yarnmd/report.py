@@ -171,9 +171,11 @@ def write_experiment_report(experiments, out: Path, figures: list[Path]) -> Path
     parts += ["## Tests", "", "\n".join(rows), "",
               f"T_M: the vertex of a parabola fitted to the raw points where the force's running mean over "
               f"{', '.join(map(str, smoothing))} samples is within 2 % of its maximum, +- its standard error "
-              "(peak = \"running_mean\": the largest running mean). T_r: the force just before the first fall of "
+              "(peak = \"running_mean\": the largest running mean; peak = \"max\": the largest sample). T_r: the "
+              "force just before the first fall of "
               "the running mean by more than rupture_drop T_M; a test that broke while at its peak has T_M = T_r "
               "and is not fitted. H (0.63 mu_m) uses the paper's laboratory mu.", "",
+              "## Files", "", *[f"- {note}" for note in experiments.notes], "",
               "## Fits", "", "Through the origin, over the fitted tests, with standard errors.", "",
               *[f"- {v}" for v in LAWS.values()], "", "\n".join(fits), ""]
     if figures:

@@ -189,6 +189,17 @@ def numbers(fields: list[str], decimal: str) -> list[float] | None:
     return values
 
 
+def refuse_transposed(name: str, lines: list[str]) -> None:
+    """A CurveError if the file holds one quantity per row: two lines or more that begin
+    with a name and run on with more than MIN_ROWS numbers."""
+    for sep in (";", "\t", ","):
+        rows = [split_fields(ln, sep) for ln in lines if ln.count(sep) >= MIN_ROWS]
+        named = [r for r in rows if to_number(r[0], ".") is None and (numbers(r[1:], ",") or numbers(r[1:], "."))]
+        if len(named) >= 2:
+            raise CurveError(f"{name}: a transposed table (one quantity per row, {len(named[0])} fields across), "
+                             "which yarnmd does not read; transpose it so that each quantity is a column")
+
+
 def find_layout(name: str, lines: list[str]) -> tuple[str | None, str]:
     """(separator, decimal mark) of the table at the end of the file (see the module doc)."""
     tail = [ln for ln in lines if _STARTS_LIKE_A_NUMBER.match(ln)][-10:]
@@ -196,10 +207,7 @@ def find_layout(name: str, lines: list[str]) -> tuple[str | None, str]:
         rows = [split_fields(ln, sep) for ln in tail]
         if tail and len({len(r) for r in rows}) == 1 and all(numbers(r, decimal) for r in rows):
             return sep, decimal
-    transposed = [ln for ln in lines if len(split_fields(ln, ";" if ";" in ln else "\t" if "\t" in ln else ",")) > MIN_ROWS]
-    if len(transposed) >= 2 and not _STARTS_LIKE_A_NUMBER.match(transposed[0]):
-        raise CurveError(f"{name}: a transposed table (one quantity per row, {len(split_fields(transposed[0], ';'))} "
-                         "fields across), which yarnmd does not read; transpose it so that each quantity is a column")
+    refuse_transposed(name, lines)
     if not tail:
         raise CurveError(f"{name}: no line of numbers in it (it is empty or holds only text)")
     raise CurveError(f"{name}: its last lines of numbers are not a table (fields separated by ';', ',', tabs or "
@@ -314,6 +322,7 @@ def read_export(path: str | Path) -> Export:
     runs = _runs(name, lines, sep, decimal)
     long = [r for r in runs if len(r["rows"]) >= MIN_ROWS]
     if not long:
+        refuse_transposed(name, lines)
         n = max(len(r["rows"]) for r in runs)
         raise CurveError(f"{name}: {n} rows of numbers; a curve needs at least {MIN_ROWS}")
     blocks, side = [], False
