@@ -1,7 +1,8 @@
 """``yarnmd experiment``: measured traction tests beside the simulations (the paper's figs. 1d-2c).
 
-No LAMMPS here. A manifest (TOML) lists the tests; each is one tester export read by
-:func:`yarnmd.curves.read_curve`. From each curve:
+No LAMMPS here. A manifest (TOML, :mod:`yarnmd.manifest`) lists the tests; each is one
+tester export read by :func:`yarnmd.curves.read_curve`, whose force may hold no isolated
+spike (:func:`refuse_spikes`). From each curve (:func:`yarnmd.peaks.find_peak`):
 
 - **T_M**, the peak: the force is smoothed by a centred running mean over ``smoothing``
   samples only to find where the peak is; T_M is then the vertex of a parabola fitted by
@@ -9,7 +10,8 @@ No LAMMPS here. A manifest (TOML) lists the tests; each is one tester export rea
   (or 3 noise errors, if wider), and its error is the vertex's standard error from the
   fit. ``peak = "running_mean"`` takes the largest running mean instead (as ``yarnmd
   analyze`` does on a simulated curve; its error sigma / sqrt(smoothing) leaves out the
-  upward bias of the largest of many noisy means).
+  upward bias of the largest of many noisy means); ``peak = "max"`` takes the largest
+  sample (docs/experiments.md gives each rule's measured bias).
 - **T_r**, a rupture (the paper's point C): the first fall of the running mean by more
   than ``rupture_drop`` T_M within ``smoothing`` samples, far faster than the slow decay of
   a sliding yarn. T_r is the force just before the fall (a straight line fitted to the
