@@ -50,39 +50,39 @@ def test_integer_and_float_spellings_normalise_to_one_config():
 BAD = [
     # (override, field named in the message, a word of what is allowed)
     ("yarn.n_fibres=7", "yarn.n_fibres", "even"),
-    ("yarn.n_fibres=0", "yarn.n_fibres", "even"),
-    ("yarn.n_fibres=1", "yarn.n_fibres", ">= 2"),
-    ("yarn.n_fibres=10.5", "yarn.n_fibres", "integer"),
+    ("yarn.n_fibres=0", "yarn.n_fibres", "must be in [2, 1e4]; run time"),
+    ("yarn.n_fibres=1", "yarn.n_fibres", "must be in [2, 1e4]"),
+    ("yarn.n_fibres=10.5", "yarn.n_fibres", "must be an integer in [2, 1e4]"),
     ("yarn.n_fibres=true", "yarn.n_fibres", "integer"),
     ('yarn.fibre_diameter="thick"', "yarn.fibre_diameter", "number"),
-    ("yarn.fibre_diameter=nan", "yarn.fibre_diameter", "finite"),
+    ("yarn.fibre_diameter=nan", "yarn.fibre_diameter", "must be a finite number in [1e-9, 0.1] m"),
     ("yarn.fibre_diameter=inf", "yarn.fibre_diameter", "finite"),
-    ("yarn.fibre_diameter=-1e-3", "yarn.fibre_diameter", "> 0"),
-    ("yarn.length=0", "yarn.length", "> 0"),
-    ("yarn.length_over_radius=-5", "yarn.length_over_radius", "> 0"),
-    ("yarn.packing_fraction=0", "yarn.packing_fraction", "(0.0, 0.9069]"),
-    ("yarn.packing_fraction=0.95", "yarn.packing_fraction", "(0.0, 0.9069]"),
+    ("yarn.fibre_diameter=-1e-3", "yarn.fibre_diameter", "must be in [1e-9, 0.1] m; physical"),
+    ("yarn.length=0", "yarn.length", "must be in [1e-9, 1e4] m"),
+    ("yarn.length_over_radius=-5", "yarn.length_over_radius", "must be in [1, 1e5]"),
+    ("yarn.packing_fraction=0", "yarn.packing_fraction", "must be in [0.05, 0.9069]"),
+    ("yarn.packing_fraction=0.95", "yarn.packing_fraction", "must be in [0.05, 0.9069]"),
     ("yarn.bead_spacing=1e-3", "yarn.bead_spacing", "smaller than the bead diameter"),
     ("yarn.bead_spacing=2e-3", "yarn.bead_spacing", "smaller than the bead diameter"),
-    ("yarn.seed=-1", "yarn.seed", ">= 0"),
-    ("material.friction=-0.1", "material.friction", ">= 0"),
+    ("yarn.seed=-1", "yarn.seed", "must be in [0, 1e18]"),
+    ("material.friction=-0.1", "material.friction", "must be in [0, 5]"),
     ("numerics.contact_model=hooke", "numerics.contact_model", "'hertz/history', 'granular'"),
     ("protocol.loading_schedule=fast", "protocol.loading_schedule", "'constant', 'probe'"),
-    ("protocol.probe_margin=0", "protocol.probe_margin", "> 0"),
-    ("material.young_modulus=0", "material.young_modulus", "> 0"),
-    ("material.contact_modulus=-1e9", "material.contact_modulus", "> 0"),
-    ("material.poisson_ratio=0.7", "material.poisson_ratio", "(-1.0, 0.5)"),
-    ("material.density=0", "material.density", "> 0"),
-    ("material.contact_restitution=0", "material.contact_restitution", "(0.0, 1.0]"),
-    ("protocol.twist_turns=-1", "protocol.twist_turns", ">= 0"),
+    ("protocol.probe_margin=0", "protocol.probe_margin", "must be in (0, 10]"),
+    ("material.young_modulus=0", "material.young_modulus", "must be in [1e5, 1e12] Pa"),
+    ("material.contact_modulus=-1e9", "material.contact_modulus", "must be in [1e5, 1e12] Pa"),
+    ("material.poisson_ratio=0.7", "material.poisson_ratio", "must be in [-0.5, 0.5)"),
+    ("material.density=0", "material.density", "must be in [10, 3e4] kg/m^3"),
+    ("material.contact_restitution=0", "material.contact_restitution", "must be in (0, 1]"),
+    ("protocol.twist_turns=-1", "protocol.twist_turns", "must be in [0, 2e4] turns"),
     ("protocol.twist_turns=10", "protocol.twist_turns", "gamma"),
     ("protocol.separation=pull", "protocol.separation", "'force', 'displacement'"),
-    ("protocol.prestrain=0.5", "protocol.prestrain", "(0.0, 0.1)"),
-    ("numerics.mpi_ranks=0", "numerics.mpi_ranks", "> 0"),
-    ("numerics.timestep=-1e-8", "numerics.timestep", ">= 0"),
+    ("protocol.prestrain=0.5", "protocol.prestrain", "must be in [1e-5, 0.1)"),
+    ("numerics.mpi_ranks=0", "numerics.mpi_ranks", "must be in [1, 1024]"),
+    ("numerics.timestep=-1e-8", "numerics.timestep", "must be in [0, 1] s"),
     ("numerics.timestep=1e-4", "numerics.timestep", "stability limit"),
-    ("protocol.max_tension_ratio=0.5", "protocol.max_tension_ratio", "must be > 1"),
-    ("protocol.max_tension_ratio=1", "protocol.max_tension_ratio", "must be > 1"),
+    ("protocol.max_tension_ratio=0.5", "protocol.max_tension_ratio", "must be in (1, 1e5]"),
+    ("protocol.max_tension_ratio=1", "protocol.max_tension_ratio", "must be in (1, 1e5]"),
     ("numerics.calibrate_friction=1", "numerics.calibrate_friction", "true or false"),
     ("yarn.length=1e-4", "yarn.length", "at least three beads"),
     ("yarn.length=1e-3", "yarn.length", "shorter than the yarn's diameter 2R = 0.005 m: its 2 turns"),
@@ -123,9 +123,12 @@ def test_a_timestep_at_the_verlet_limit_of_the_bead_chain_is_refused_and_one_bel
             load_config(overrides=extra + [f"numerics.timestep={limit!r}"])
 
 
-def test_run_with_np_0_is_refused_before_anything_is_built(in_tmp, capsys):
-    assert main(["run", "-o", "A", "--np", "0", "--set", "yarn.n_fibres=4"]) == 2
-    assert capsys.readouterr().err.strip() == "yarnmd: run: --np = 0: must be >= 1 (MPI ranks)"
+@pytest.mark.parametrize("ranks", ["0", "-1", "1025", "100000"])
+def test_run_with_np_out_of_range_is_refused_before_anything_is_built(in_tmp, capsys, ranks):
+    assert main(["run", "-o", "A", "--np", ranks, "--set", "yarn.n_fibres=4"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith(f"yarnmd: run: --np = {ranks}: must be in [1, 1024] MPI ranks; run time: ")
     assert list(in_tmp.iterdir()) == []
 
 

@@ -2,24 +2,26 @@
 
 import pytest
 
+from yarnmd import sizes
 from yarnmd.build import build
 from yarnmd.cli import main
 from yarnmd.config import load_config
-from yarnmd.sizes import BYTES_PER_BEAD, check_fits, count_beads, estimate, memory_total
+from yarnmd.sizes import BYTES_PER_BEAD, check_fits, check_sane, count_beads, estimate
 
 
-@pytest.mark.parametrize("overrides", [["yarn.n_fibres=1000000"], ["yarn.length_over_radius=1e7"]])
+@pytest.mark.parametrize("overrides", [["yarn.n_fibres=1000", "yarn.length_over_radius=60"],
+                                       ["yarn.length_over_radius=1e4"]])
 def test_a_yarn_too_big_for_this_machine_is_refused_in_one_line_before_anything_is_written(in_tmp, capsys,
-                                                                                          overrides):
-    have = memory_total()
-    if have is None:
-        pytest.skip("no MemTotal in /proc/meminfo: nothing to check against")
+                                                                                          monkeypatch, overrides):
+    # a machine of 1 GiB: both yarns are in range and take days, not years (check_sane passes)
+    monkeypatch.setattr(sizes, "memory_total", lambda meminfo="/proc/meminfo": 2 ** 30)
+    need = check_sane(load_config(overrides=overrides))
+    assert need.memory_bytes > 2 ** 30
     sets = [a for o in overrides for a in ("--set", o)]
     assert main(["build", "-o", "big", *sets]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("yarnmd: config: yarn.n_fibres = ") and "Traceback" not in err
-    need = estimate(load_config(overrides=overrides))
-    assert f"{need.beads:,} beads need about " in err and "this machine has " in err and "(MemTotal)" in err
+    assert f"{need.beads:,} beads need about " in err and "this machine has 1 GiB (MemTotal)" in err
     assert list(in_tmp.iterdir()) == []
     assert main(["run", "-o", "big", *sets]) == 2  # run builds first: the same refusal
     assert "beads need about" in capsys.readouterr().err

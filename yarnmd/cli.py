@@ -23,15 +23,25 @@ def _add_config_args(p: argparse.ArgumentParser) -> None:
 
 
 def add_config(sub) -> None:
-    p = sub.add_parser("config", help="print the complete, commented default config as TOML")
+    from .config import range_lines
+
+    p = sub.add_parser("config", help="print the complete, commented default config as TOML",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="the range of every numeric key, in its unit (\"0 or\": 0, off or automatic, is allowed "
+                              "too; a refusal gives the reason, and so does yarnmd/ranges.py); a config of "
+                              "in-range values is refused too when its run would have over 2^31 - 1 beads or "
+                              "take over a year of LAMMPS on one rank:\n  " + "\n  ".join(range_lines()))
     _add_config_args(p)
     p.set_defaults(func=run_config)
 
 
 def run_config(args) -> int:
     from .config import load_config
+    from .sizes import check_sane
 
-    print(load_config(args.config, args.overrides).to_toml(), end="")
+    cfg = load_config(args.config, args.overrides)
+    check_sane(cfg)  # a config of in-range values whose run would be absurd is refused here too
+    print(cfg.to_toml(), end="")
     return 0
 
 
@@ -90,10 +100,13 @@ def add_run(sub) -> None:
 def run_run(args) -> int:
     from .build import CONFIG_FILE, build
     from .config import load_config
+    from .ranges import RANGES
     from .simulation import is_root, run
 
-    if args.np is not None and args.np < 1:  # before anything is built
-        print(f"yarnmd: run: --np = {args.np}: must be >= 1 (MPI ranks)", file=sys.stderr)
+    ranks_range = RANGES["numerics.mpi_ranks"]
+    if args.np is not None and args.np not in ranks_range:  # before anything is built
+        print(f"yarnmd: run: --np = {args.np}: must be {ranks_range.phrase('MPI ranks')}; {ranks_range.reason}",
+              file=sys.stderr)
         return 2
     target = Path(args.target) if args.target else None
     if target is not None and target.is_dir():

@@ -7,8 +7,11 @@ file at all the defaults describe a small yarn inside the paper's range (N = 20,
 4,000 beads) that runs in about a minute.
 
 Every bad value is refused with a :class:`~yarnmd.errors.ConfigError` whose one-line
-message names the field, the value and what is allowed. Unknown keys are refused too:
-a typo must not be silently ignored.
+message names the field, the value and what is allowed. Each numeric key has a range,
+with the reason for its bounds, in :data:`yarnmd.ranges.RANGES`; the checks across keys
+are :func:`yarnmd.ranges.check_across`, and what a run would cost is bounded by
+:func:`yarnmd.sizes.check_sane`. Unknown keys are refused too: a typo must not be
+silently ignored.
 
 >>> cfg = Config()                                   # the default small yarn
 >>> cfg = load_config("my.toml", overrides=["yarn.n_fibres=20"])
@@ -18,8 +21,6 @@ a typo must not be silently ignored.
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import math
 import tomllib
 from dataclasses import dataclass, field, fields
@@ -27,9 +28,11 @@ from pathlib import Path
 from typing import Any, Callable
 
 from .errors import ConfigError, ConfigFileError
+from .ranges import RANGES, Section, check_across, toml_value
 
 # A check takes the value (already of the right type) and returns None when it is
-# allowed, or the text saying what is allowed.
+# allowed, or the text saying what is allowed. A numeric key is first held to its range
+# (yarnmd.ranges.RANGES), which lies inside the sign its field's check states.
 Check = Callable[[Any], "str | None"]
 
 
@@ -70,60 +73,8 @@ def _param(default, doc: str, unit: str = "", check: Check | None = None, kind: 
                                             "kind": kind, "optional": optional})
 
 
-def _coerce(section: str, f: dataclasses.Field, value):
-    """Return ``value`` converted to the field's kind, or raise ConfigError."""
-    name = f"{section}.{f.name}"
-    kind = f.metadata["kind"] or type(f.default)
-    if value is None and f.metadata["optional"]:
-        return None
-    if kind is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(name, value, "must be a number" + _unit_suffix(f))
-        value = float(value)
-        if not math.isfinite(value):
-            raise ConfigError(name, value, "must be a finite number" + _unit_suffix(f))
-    elif kind is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(name, value, "must be an integer")
-    elif kind is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(name, value, "must be true or false")
-    elif kind is str:
-        if not isinstance(value, str):
-            raise ConfigError(name, value, "must be a string")
-    check = f.metadata["check"]
-    if check is not None:
-        problem = check(value)
-        if problem:
-            raise ConfigError(name, value, problem + _unit_suffix(f))
-    return value
-
-
-def _unit_suffix(f) -> str:
-    return f" ({f.metadata['unit']})" if f.metadata["unit"] else ""
-
-
-class _Section:
-    """Validation shared by the sections: every field is coerced and checked on construction."""
-
-    _name = ""
-
-    def __post_init__(self):
-        for f in fields(self):
-            object.__setattr__(self, f.name, _coerce(self._name, f, getattr(self, f.name)))
-
-    @classmethod
-    def from_dict(cls, data: dict):
-        known = {f.name for f in fields(cls)}
-        for key in data:
-            if key not in known:
-                raise ConfigError(f"{cls._name}.{key}", data[key],
-                                  "unknown key; allowed keys: " + ", ".join(sorted(known)))
-        return cls(**data)
-
-
 @dataclass(frozen=True)
-class Yarn(_Section):
+class Yarn(Section):
     """The bundle: N fibres of diameter d packed at fraction phi into radius R, length L.
 
     R = a sqrt(N / phi) with a = d / 2 (the paper's definition), and L = length, or
@@ -170,7 +121,7 @@ class Yarn(_Section):
 
 
 @dataclass(frozen=True)
-class Material(_Section):
+class Material(Section):
     """Fibre and contact properties."""
 
     _name = "material"
@@ -197,7 +148,7 @@ class Material(_Section):
 
 
 @dataclass(frozen=True)
-class Protocol(_Section):
+class Protocol(Section):
     """The paper's three stages: stretch at t_0, twist at low friction, separate at mu_m."""
 
     _name = "protocol"
@@ -275,7 +226,7 @@ class Protocol(_Section):
 
 
 @dataclass(frozen=True)
-class Numerics(_Section):
+class Numerics(Section):
     """Integration and parallel settings."""
 
     _name = "numerics"
@@ -316,7 +267,7 @@ LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation
                 "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1,
                 "protocol.probe_sliding_factor": None}
 
-SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
+SECTIONS: dict[str, type[Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}
 
 
@@ -324,9 +275,10 @@ SECTIONS: dict[str, type[_Section]] = {"yarn": Yarn, "material": Material, "prot
 class Config:
     """A complete, validated configuration.
 
-    Checks across sections run here: the bead spacing must be smaller than the bead
-    diameter, the nominal twist rate gamma = R theta / L must be below 1, and a timestep
-    must be below the stability limit sqrt(m / k) of the bead chain.
+    Checks across sections run here (:func:`yarnmd.ranges.check_across`): for example the
+    bead spacing must be smaller than the bead diameter, the nominal twist rate
+    gamma = R theta / L below 1, and a timestep below the stability limit sqrt(m / k) of
+    the bead chain.
     """
 
     yarn: Yarn = field(default_factory=Yarn)
@@ -335,54 +287,7 @@ class Config:
     numerics: Numerics = field(default_factory=Numerics)
 
     def __post_init__(self):
-        y = self.yarn
-        if y.bead_spacing >= y.fibre_diameter:
-            raise ConfigError("yarn.bead_spacing", y.bead_spacing,
-                              f"must be smaller than the bead diameter yarn.fibre_diameter = {y.fibre_diameter} (m)")
-        # the length is set by yarn.length, or else by yarn.length_over_radius
-        length_field = ("yarn.length", y.length) if y.length is not None else \
-            ("yarn.length_over_radius", y.length_over_radius)
-        if y.yarn_length < 2 * y.bead_spacing:
-            raise ConfigError(*length_field, f"gives L = {y.yarn_length:.3g} m; L must hold at least three beads "
-                                             f"(>= 2 yarn.bead_spacing = {2 * y.bead_spacing:.3g} m)")
-        gamma = y.radius * 2.0 * math.pi * self.protocol.twist_turns / y.yarn_length
-        if gamma >= 1.0 and y.yarn_length < 2 * y.radius:
-            # a yarn shorter than it is wide holds less than 1/pi turn at gamma < 1: the length is at fault
-            raise ConfigError(*length_field, f"gives L = {y.yarn_length:.3g} m, shorter than the yarn's diameter "
-                              f"2R = {2 * y.radius:.3g} m: its {self.protocol.twist_turns:g} turns "
-                              f"(protocol.twist_turns) give gamma = R theta / L = {gamma:.3g}, which must be < 1 "
-                              f"(L > {2 * math.pi * y.radius * self.protocol.twist_turns:.3g} m)")
-        if gamma >= 1.0:
-            raise ConfigError("protocol.twist_turns", self.protocol.twist_turns,
-                              f"gives a twist rate gamma = R theta / L = {gamma:.3g}; must be < 1 "
-                              f"(at most {y.yarn_length / (2 * math.pi * y.radius):.3g} turns for this yarn)")
-        eps_r = self.material.rupture_strain
-        if eps_r is not None and eps_r <= self.protocol.prestrain:
-            raise ConfigError("material.rupture_strain", eps_r,
-                              f"must exceed protocol.prestrain = {self.protocol.prestrain:g}, or the fibres break "
-                              "under t_0 alone")
-        if self.material.bending_stiffness is not None and eps_r is not None:
-            raise ConfigError("material.bending_stiffness", self.material.bending_stiffness,
-                              "cannot be set together with material.rupture_strain: a broken backbone bond "
-                              "would leave its bending angles acting across the break")
-        if self.protocol.twist_control == "clamps" and (self.protocol.separation != "displacement" or y.staple):
-            raise ConfigError("protocol.twist_control", "clamps",
-                              "needs protocol.separation = 'displacement' (the clamps become the grips) and "
-                              "continuous fibres")
-        if y.staple and self.protocol.separation != "displacement":
-            raise ConfigError("protocol.separation", self.protocol.separation,
-                              "must be 'displacement' for a staple yarn (yarn.fibres = 'staple'): its halves are "
-                              "pulled apart across a plane by grips")
-        if self.protocol.max_tension_ratio <= 1.0:
-            raise ConfigError("protocol.max_tension_ratio", self.protocol.max_tension_ratio,
-                              "must be > 1: the force-controlled separation starts at t / t_0 = 1 and gives up "
-                              "when t / t_0 exceeds this")
-        dt, limit = self.numerics.timestep, self.chain_period
-        if dt >= limit:
-            raise ConfigError("numerics.timestep", dt,
-                              f"must be < sqrt(m / k) = {limit:.3g} s for this yarn, the velocity-Verlet stability "
-                              "limit of the bead chain's fastest mode (a longer step blows up); 0 means automatic, "
-                              f"numerics.timestep_fraction * sqrt(m / k) = {self.numerics.timestep_fraction * limit:.3g} s")
+        check_across(self)
 
     @property
     def chain_period(self) -> float:
@@ -444,28 +349,26 @@ class Config:
             for f in fields(section):
                 value = getattr(section, f.name)
                 note = f.metadata["doc"] + (f" [{f.metadata['unit']}]" if f.metadata["unit"] else "")
+                if f"{name}.{f.name}" in RANGES:
+                    note += f"; range {RANGES[f'{name}.{f.name}'].text()}"
                 if value is None:
                     lines.append(f"# {f.name} = ...  # {note}" if comments else "")
                     continue
-                text = f"{f.name} = {_toml_value(value)}"
+                text = f"{f.name} = {toml_value(value)}"
                 lines.append(f"{text:<28}  # {note}" if comments else text)
             lines.append("")
         return "\n".join(line for line in lines if line is not None).rstrip() + "\n"
 
 
-def _toml_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        text = repr(value)
-        if "e" not in text and (abs(value) >= 1e5 or 0 < abs(value) < 1e-3):
-            mantissa, exponent = f"{value:.15e}".split("e")
-            mantissa = mantissa.rstrip("0")
-            text = f"{mantissa}0e{int(exponent)}" if mantissa.endswith(".") else f"{mantissa}e{int(exponent)}"
-        return text
-    return json.dumps(value)
+def range_lines() -> list[str]:
+    """One line per numeric key: ``section.key  range unit``, in the order of the sections."""
+    out = []
+    for name, cls in SECTIONS.items():
+        for f in fields(cls):
+            key = f"{name}.{f.name}"
+            if key in RANGES:
+                out.append(f"{key:<32} {RANGES[key].text()}" + (f" {f.metadata['unit']}" if f.metadata["unit"] else ""))
+    return out
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:

@@ -8,8 +8,11 @@ The numbers are deliberately simple and stated here, so that a user can check th
 - run time: the steps of every stage (the protocol's times in L/c, over the timestep) times
   the beads, at :data:`BEAD_STEPS_PER_SECOND` on one rank.
 
-:func:`check_fits` refuses a yarn whose estimate exceeds this machine's memory (MemTotal in
-/proc/meminfo; without it, nothing is checked), before anything is allocated or written.
+:func:`check_sane` refuses a config whose values are each in range but whose run is absurd
+on any machine: more beads than LAMMPS can number (:data:`MAX_BEADS`), or more than
+:data:`MAX_RUN_SECONDS` of LAMMPS on one rank. :func:`check_fits` does that too, and refuses
+a yarn whose estimate exceeds this machine's memory (MemTotal in /proc/meminfo; without it,
+that is not checked), before anything is allocated or written.
 """
 
 from __future__ import annotations
@@ -32,6 +35,15 @@ PACKING_BYTES_PER_PAIR = 110
 #: LAMMPS throughput on one rank: 1.9e6 (6,020 beads) to 4.9e6 (17,000 beads) bead-steps per
 #: second in the validation/collapse runs (result.json's steps and wall times); the lower one.
 BEAD_STEPS_PER_SECOND = 2.0e6
+#: The most beads a run may have: the atom IDs of the wheel's LAMMPS are 32-bit integers
+#: (extract_setting("tagint") is 4 bytes).
+MAX_BEADS = 2 ** 31 - 1
+#: The longest run yarnmd starts, in s of LAMMPS on one rank: a year. The longest committed run
+#: (N = 100 at 0.01 per L/c, validation/fig2c) was estimated at 3.4 h; a year on one rank is
+#: weeks on a cluster node, and beyond that a config is a mistake (twist_time = 1e308 was
+#: accepted with an estimate of "inf years").
+YEAR = 365.25 * 86400
+MAX_RUN_SECONDS = 1 * YEAR
 #: Print the estimate up front when the run is expected to take longer than this (s), or
 #: when the packing of this many fibres or more is expected to take minutes by itself.
 SAY_TIME_ABOVE = 600.0
@@ -46,6 +58,8 @@ class SizeError(YarnmdError):
 
 @dataclass(frozen=True)
 class SizeEstimate:
+    """What a run will need: beads, memory (bytes), timesteps, and s of LAMMPS on one rank."""
+
     beads: int
     memory_bytes: float
     steps: float
@@ -68,6 +82,7 @@ def up_front(cfg: Config, e: SizeEstimate) -> str | None:
 
 
 def count_beads(cfg: Config) -> int:
+    """The beads of the yarn ``build`` makes: N fibres (3 N for staple) of floor(L / l) + 1."""
     y = cfg.yarn
     per_fibre = int(math.floor(y.yarn_length / y.bead_spacing + 1e-9)) + 1
     return (3 if y.staple else 1) * y.n_fibres * per_fibre
@@ -80,7 +95,8 @@ def expected_transits(cfg: Config) -> float:
     if p.separation == "force":
         h = model.hercules_number(model.MU_OVER_MU_M_SIMULATION * cfg.material.friction, 2 * math.pi * p.twist_turns,
                                   cfg.yarn.radius, cfg.yarn.yarn_length)
-        ln = math.log(float(model.amplification_eq2(h)))
+        # ln(T_M/T_0) of eq. 2, and no more than where the loading gives up (exp would overflow)
+        ln = min(model.EQ2_SLOPE * float(h), math.log(p.max_tension_ratio))
         if p.loading_schedule == "probe":
             return total + max(ln / p.probe_loading_rate + min(ln, p.probe_margin) / p.loading_rate, 1.0)
         return total + max(ln / p.loading_rate, 1.0)
@@ -88,6 +104,7 @@ def expected_transits(cfg: Config) -> float:
 
 
 def estimate(cfg: Config) -> SizeEstimate:
+    """The beads, memory, steps and run time of ``cfg`` (module docstring)."""
     beads = count_beads(cfg)
     memory = beads * BYTES_PER_BEAD + PACKING_BYTES_PER_PAIR * float(cfg.yarn.n_fibres) ** 2
     b = BeadModel.from_config(cfg)
@@ -107,9 +124,32 @@ def memory_total(meminfo: str = "/proc/meminfo") -> int | None:
     return None
 
 
-def check_fits(cfg: Config, meminfo: str = "/proc/meminfo") -> SizeEstimate:
-    """The estimate for ``cfg``; SizeError in one line if it needs more memory than the machine has."""
+def check_sane(cfg: Config) -> SizeEstimate:
+    """The estimate for ``cfg``; SizeError in one line, naming the fields and the estimate, if
+    it has more than MAX_BEADS beads or more than MAX_RUN_SECONDS of LAMMPS on one rank."""
     e = estimate(cfg)
+    y, p, n = cfg.yarn, cfg.protocol, cfg.numerics
+    size = (f"yarn.n_fibres = {y.n_fibres}, L/R = {y.yarn_length / y.radius:.4g}, "
+            f"yarn.bead_spacing = {y.bead_spacing:g}: {e.beads:,} beads")
+    if e.beads > MAX_BEADS:
+        raise SizeError(f"config: {size}, more than the {MAX_BEADS:,} LAMMPS can number (32-bit atom IDs); "
+                        "choose fewer fibres, a shorter yarn or a longer bead spacing")
+    if not e.run_seconds <= MAX_RUN_SECONDS:
+        step = f"numerics.timestep = {n.timestep:g} s" if n.timestep else \
+            f"numerics.timestep_fraction = {n.timestep_fraction:g}"
+        pace = (f"protocol.loading_rate = {p.loading_rate:g}" if p.separation == "force" else
+                f"protocol.grip_speed = {p.grip_speed:g}")
+        raise SizeError(f"config: {size} for {expected_transits(cfg):.3g} L/c (protocol.stretch_time, twist_time "
+                        f"and settle_time, and the separation at {pace}) at {step}: {e.steps:.3g} steps, about "
+                        f"{human_time(e.run_seconds)} of LAMMPS on one rank, more than the "
+                        f"{MAX_RUN_SECONDS / YEAR:g} year yarnmd starts; choose a smaller yarn or a shorter protocol")
+    return e
+
+
+def check_fits(cfg: Config, meminfo: str = "/proc/meminfo") -> SizeEstimate:
+    """The estimate for ``cfg`` (:func:`check_sane`); SizeError in one line if it needs more
+    memory than the machine has."""
+    e = check_sane(cfg)
     have = memory_total(meminfo)
     if have is not None and e.memory_bytes > have:
         y = cfg.yarn
@@ -121,6 +161,7 @@ def check_fits(cfg: Config, meminfo: str = "/proc/meminfo") -> SizeEstimate:
 
 
 def human_bytes(n: float) -> str:
+    """Bytes as 1.5 KiB, 3 GiB."""
     for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
         if n < 1024 or unit == "PiB":
             return f"{n:.3g} {unit}"
@@ -129,6 +170,7 @@ def human_bytes(n: float) -> str:
 
 
 def human_time(s: float) -> str:
+    """Seconds as 40 s, 12 min, 3.4 h, 2.5 days or 1 years."""
     if s < 120:
         return f"{s:.0f} s"
     if s < 7200:
