@@ -138,8 +138,10 @@ RANGES: dict[str, Range] = {
     "protocol.probe_max_strain": Range(0, 1, "physical: a fibre strain of 100 %", low_open=True),
     "protocol.probe_sliding_factor": Range(1, 1000, "numerical: as sliding_factor"),
     # numerics
-    "numerics.timestep": Range(0, 1, "numerical: 0 is automatic; a step must also be below sqrt(m / k) of the "
-                                     "bead chain (checked too), and a small one costs run time (estimated)"),
+    "numerics.timestep": Range(1e-16, 1, "numerical: 0 is automatic; sqrt(m / k) = l / c of the bead chain, which "
+                                         "a step must stay below (checked too), is 3e-16 s at the least l and "
+                                         "stiffest, lightest fibre in range; a small step costs run time "
+                                         "(estimated)", zero=True),
     "numerics.timestep_fraction": Range(0.01, 1, "numerical: velocity Verlet is stable below 1 sqrt(m / k); run "
                                                  "time: 0.01 costs 30 times the default 0.3", high_open=True),
     "numerics.mpi_ranks": Range(1, 1024, "run time: a yarn of 1e5 beads stops speeding up at a few ranks; 1024 "
