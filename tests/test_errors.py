@@ -118,11 +118,13 @@ TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e
 
 @pytest.mark.lammps
 def test_a_folder_made_read_only_mid_run_fails_in_one_line_naming_the_stage(shared_tmp, capsys, monkeypatch):
+    import yarnmd.engine
     from yarnmd.simulation import RunState
 
     b = build(load_config(overrides=TINY), shared_tmp / "mid")
-    mark_done = RunState.mark_done
+    mark_done, new_lammps = RunState.mark_done, yarnmd.engine.new_lammps
     was = os.geteuid()
+    stretched = []
 
     def then_read_only(self, stage, results):
         mark_done(self, stage, results)
@@ -131,10 +133,19 @@ def test_a_folder_made_read_only_mid_run_fails_in_one_line_naming_the_stage(shar
                 if was == 0:
                     os.chown(p, NOBODY, NOBODY)
             b.directory.chmod(0o555)
-            if was == 0:
-                os.seteuid(NOBODY)
+            stretched.append(stage)
+
+    def then_as_nobody(*args, **kwargs):
+        # root writes anywhere, so root becomes nobody, once the twist's LAMMPS is loaded: the
+        # library and the interpreter may sit under a folder nobody cannot enter (mktemp -d)
+        lmp = new_lammps(*args, **kwargs)
+        if stretched and was == 0:
+            os.seteuid(NOBODY)
+        return lmp
 
     monkeypatch.setattr(RunState, "mark_done", then_read_only)
+    monkeypatch.setattr(yarnmd.engine, "new_lammps", then_as_nobody)
+    monkeypatch.chdir(shared_tmp)  # a working directory nobody can come back to, wherever the checkout is
     try:
         status = main(["run", str(b.directory), "--quiet"])
     finally:
