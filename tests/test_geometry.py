@@ -23,9 +23,21 @@ def test_realised_radius_and_packing_fraction_are_consistent():
     g = build_geometry(Yarn(n_fibres=40))
     assert g.radius == pytest.approx(yarn_radius(g.centres, axis=np.zeros(2)))
     assert g.packing_fraction == pytest.approx(40 * 0.5e-3 ** 2 / g.radius ** 2)
-    # centres are inside R, and the second-moment radius of points that fill a disc
-    # cannot exceed the disc: realised phi >= nominal phi * (R_nominal / R)^2 with R <= 1.05 R_nominal
-    assert 0.9 * g.nominal_radius <= g.radius <= 1.1 * g.nominal_radius
+
+
+@pytest.mark.parametrize("n, seeds", [(20, (1, 2, 3, 4)), (40, (1, 2))])
+def test_the_realised_radius_exceeds_the_nominal_one_by_half_a_fibre_radius(n, seeds):
+    # the packing presses the outer fibres against the wall at R, so the second-moment radius
+    # exceeds R by a rim layer of about 0.44 a whatever N: measured over seeds 1 to 30 (10 at N = 100),
+    # mean 0.434 (N = 20), 0.435 (40), 0.445 (100), each seed 0.15 to 0.81 a (std 0.13 a); at seed 1
+    # R / R_nominal = 1.070 (N = 20) and 1.058 (N = 40). Fibres placed uniformly in the disc,
+    # unrelaxed, give 0 +- 0.3 a at N = 20.
+    excess = []
+    for seed in seeds:
+        g = build_geometry(Yarn(n_fibres=n, seed=seed))
+        excess.append((g.radius - g.nominal_radius) / (g.fibre_diameter / 2))
+    assert all(0.1 < e < 0.85 for e in excess), excess
+    assert np.mean(excess) == pytest.approx(0.44, abs=0.15)
 
 
 def test_yarn_radius_of_a_uniform_disc_is_its_radius():
