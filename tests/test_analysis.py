@@ -89,7 +89,7 @@ def runs(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("analyze")
     tiny = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e-4", "numerics.dump_interval=0",
-            "numerics.calibrate_friction=false"]
+            "numerics.calibrate_friction=false", "numerics.compress_dumps=false"]  # plain text, cut by the tests
     for name, extra in (("twisted", ["protocol.twist_turns=1"]), ("straight", ["protocol.twist_turns=0"])):
         run(build(load_config(overrides=tiny + extra), tmp / "runs" / name).directory, quiet=True)
     failed = build(load_config(overrides=tiny + ["numerics.timestep=3e-7"]), tmp / "runs" / "failed")

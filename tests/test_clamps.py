@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from yarnmd.analysis import read_positions
+from yarnmd.files import run_file
 from yarnmd.build import build
 from yarnmd.config import load_config
 from yarnmd.errors import ConfigError
@@ -29,7 +30,7 @@ def test_clamps_twist_to_the_nominal_angle_and_stretch_the_fibres_by_gamma_squar
     r = run(build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "clamped").directory,
             quiet=True)
     assert r["theta_turns"] == pytest.approx(1.0, rel=0.05)  # the clamps set the angle, not a torque
-    positions, fibre, _ = read_positions(tmp_path / "clamped" / "twist_end.lammpstrj")
+    positions, fibre, _ = read_positions(run_file(tmp_path / "clamped", "twist_end.lammpstrj"))
     tw = measure_twist(positions, fibre, 1e-3)
     chains = positions.reshape(4, -1, 3)
     contour = np.sum(np.linalg.norm(np.diff(chains, axis=1), axis=2), axis=1)

@@ -141,7 +141,7 @@ def test_a_run_folder_with_a_space_and_a_non_ascii_letter_runs(tmp_path, monkeyp
     assert r["status"] == "done"
     # the same yarn as in a plain folder, and every file LAMMPS wrote is where it belongs
     assert r["T_M_over_T0"] == pytest.approx(reference["T_M_over_T0"], rel=1e-9)
-    for name in ("log.lammps", "separate.restart", "twist.lammpstrj", "separate_end.lammpstrj"):
+    for name in ("log.lammps", "separate.restart", "twist.lammpstrj.gz", "separate_end.lammpstrj.gz"):
         assert (folder / name).stat().st_size > 0, name
     assert "on 1 procs" in (folder / "log.lammps").read_text()
     assert sorted(p.name for p in here.iterdir()) == ["r é #$x"]
@@ -196,7 +196,7 @@ def test_dumps_read_with_mdanalysis_with_fibres_and_forces(tmp_path):
 
     b = build(load_config(overrides=TINY + ["protocol.twist_turns=0", "numerics.dump_interval=2"]), tmp_path / "d")
     run(b.directory, quiet=True)
-    u = mda.Universe(str(b.directory / "stretch_end.lammpstrj"), format="LAMMPSDUMP",
+    u = mda.Universe(str(b.directory / "stretch_end.lammpstrj.gz"), format="LAMMPSDUMP",
                      lammps_coordinate_convention="unwrapped", additional_columns=["fz"])
     assert len(u.atoms) == b.geometry.n_beads
     assert np.array_equal(u.atoms.resids, b.geometry.fibre + 1)
@@ -209,7 +209,7 @@ def test_dumps_read_with_mdanalysis_with_fibres_and_forces(tmp_path):
     # the bond's tension, is tiny against t_0
     fz = u.trajectory.ts.data["fz"]
     assert np.abs(fz[g.top_ends]).max() < 1e-3 * b.beads.stretching_tension
-    trajectory = mda.Universe(str(b.directory / "twist.lammpstrj"), format="LAMMPSDUMP",
+    trajectory = mda.Universe(str(b.directory / "twist.lammpstrj.gz"), format="LAMMPSDUMP",
                               lammps_coordinate_convention="unwrapped")
     assert len(trajectory.trajectory) >= 2
 

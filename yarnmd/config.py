@@ -243,6 +243,9 @@ class Numerics(Section):
     calibrate_friction: bool = _param(True, "measure the bead-chain friction at mu_m and twist_friction before a "
                                       "run and report it in result.json", "", None)
     dump_interval: float = _param(10.0, "interval of the per-atom dumps; 0: no dumps", "L/c", _non_negative)
+    compress_dumps: bool = _param(True, "write the stage-end frames, bond dumps and trajectories gzipped (name.gz, "
+                                  "dump custom/gz; MDAnalysis, OVITO and yarnmd analyze read them); false: plain "
+                                  "text", "", None)
     contact_model: str = _param("hertz/history", "'hertz/history': pair_style gran/hertz/history, Hertz normal and "
                                 "Mindlin tangential springs with viscoelastic damping (2x faster); 'granular': "
                                 "pair_style granular hertz/material, mindlin, tsuji damping (the reference); "
@@ -265,7 +268,7 @@ class Numerics(Section):
 LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
                 "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1,
                 "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1,
-                "protocol.probe_sliding_factor": None}
+                "protocol.probe_sliding_factor": None, "numerics.compress_dumps": True}
 
 SECTIONS: dict[str, type[Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

@@ -89,6 +89,24 @@ def friction_command(cfg: Config, beads: BeadModel, friction: float) -> str:
     return coeff if cfg.numerics.contact_model == "granular" else style
 
 
+def dump_file(cfg: Config, name: str) -> str:
+    """The name a run gives dump ``name`` (``twist_end.lammpstrj``, ...): ``name.gz`` unless
+    ``numerics.compress_dumps`` is off. LAMMPS gzips a dump whose file name ends in .gz."""
+    return name + ".gz" if cfg.numerics.compress_dumps else name
+
+
+def dump_style(cfg: Config, style: str) -> str:
+    """The LAMMPS dump style ``style`` (``custom``, ``local``), or its gzip twin ``style/gz``."""
+    return style + "/gz" if cfg.numerics.compress_dumps else style
+
+
+def partial_dump_file(name: str) -> str:
+    """The hidden name a dump is written to before it is moved to ``name`` (a kill never
+    leaves a frame cut short under the final name); .gz stays last, so LAMMPS still gzips it."""
+    stem, gz = (name[:-3], ".gz") if name.endswith(".gz") else (name, "")
+    return f".{stem}.partial{gz}"
+
+
 def _bond_values(cfg: Config) -> dict:
     """bpm/spring without breaking, or breaking at material.rupture_strain.
 

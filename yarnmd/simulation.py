@@ -38,7 +38,7 @@ from .engine import Engine, EngineError
 from .errors import YarnmdError, os_error_text
 from .files import atomic_write_json, atomic_write_text
 from .geometry import build_geometry
-from .lammps_input import INTEGRATORS
+from .lammps_input import INTEGRATORS, dump_file, dump_style, partial_dump_file
 from .stages import DisplacementSeparation, ForceSeparation, Stage, StageError, Stretch, Twist
 from .versions import versions
 
@@ -135,7 +135,8 @@ class RunState:
 
 def stage_files(stage: str) -> tuple[str, ...]:
     """The files a finished ``stage`` leaves in its run folder (its trajectory aside)."""
-    return (f"{stage}.restart", f"history_{stage}.csv", f"{stage}_end.lammpstrj", f"{stage}_end_bonds.dump")
+    ends = (f"{stage}_end.lammpstrj", f"{stage}_end_bonds.dump")  # plain, or gzipped (numerics.compress_dumps)
+    return (f"{stage}.restart", f"history_{stage}.csv", *ends, *(name + ".gz" for name in ends))
 
 
 def copy_stages(source: Path, folder: Path, stages: tuple[str, ...]) -> None:
@@ -330,15 +331,16 @@ class Simulation:
         engine = self.engine
         if self._dumping:
             engine.command(f"undump traj_{stage.name}")
-        end_dump = self.directory / f"{stage.name}_end.lammpstrj"
-        partial = end_dump.with_name(f".{end_dump.name}.partial")
-        engine.command(f"write_dump all custom {engine.quoted(partial)} id mol type xu yu zu fx fy fz "
-                       "modify sort id format float %.12g")
+        cfg = self.config
+        end_dump = self.directory / dump_file(cfg, f"{stage.name}_end.lammpstrj")
+        partial = end_dump.with_name(partial_dump_file(end_dump.name))
+        engine.command(f"write_dump all {dump_style(cfg, 'custom')} {engine.quoted(partial)} id mol type xu yu zu "
+                       "fx fy fz modify sort id format float %.12g")
         # bond tensions (bond/local force is minus the tension) for the tension profiles
-        bonds_dump = self.directory / f"{stage.name}_end_bonds.dump"
-        bonds_partial = bonds_dump.with_name(f".{bonds_dump.name}.partial")
+        bonds_dump = self.directory / dump_file(cfg, f"{stage.name}_end_bonds.dump")
+        bonds_partial = bonds_dump.with_name(partial_dump_file(bonds_dump.name))
         engine.command(f"""
-            write_dump all local {engine.quoted(bonds_partial)} index c_bond_atoms[1] c_bond_atoms[2] c_bond_force[1] c_bond_force[2] modify format float %.12g
+            write_dump all {dump_style(cfg, 'local')} {engine.quoted(bonds_partial)} index c_bond_atoms[1] c_bond_atoms[2] c_bond_force[1] c_bond_force[2] modify format float %.12g
         """)
         if engine.is_root:
             os.replace(partial, end_dump)  # a kill never leaves a truncated final frame
@@ -352,8 +354,9 @@ class Simulation:
         self._dumping = interval > 0
         if self._dumping:
             every = max(1, round(interval * self.beads.transit_time / self.beads.timestep))
-            self.engine.command(f"dump traj_{stage.name} all custom {every} "
-                                f"{self.engine.quoted(stage.name + '.lammpstrj')} id mol type xu yu zu fx fy fz\n"
+            trajectory = dump_file(self.config, stage.name + ".lammpstrj")
+            self.engine.command(f"dump traj_{stage.name} all {dump_style(self.config, 'custom')} {every} "
+                                f"{self.engine.quoted(trajectory)} id mol type xu yu zu fx fy fz\n"
                                 f"dump_modify traj_{stage.name} sort id format float %.12g")
 
     def _expected_transits(self, stage: Stage) -> float:

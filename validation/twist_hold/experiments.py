@@ -143,7 +143,8 @@ def _branch(base: Path, target: Path, overrides: list[str]) -> None:
     tmp = target.with_name(target.name + ".branching")
     shutil.rmtree(tmp, ignore_errors=True)
     keep = {"config.toml", "build.json", "in.yarn", "settings.lmp", "yarn.data", "twist.restart",
-            "history_stretch.csv", "history_twist.csv", "twist_end.lammpstrj", "stretch_end.lammpstrj"}
+            "history_stretch.csv", "history_twist.csv", "twist_end.lammpstrj", "stretch_end.lammpstrj",
+            "twist_end.lammpstrj.gz", "stretch_end.lammpstrj.gz"}
     tmp.mkdir(parents=True)
     for f in base.iterdir():
         if f.name in keep:
