@@ -111,8 +111,9 @@ def test_analyze_recomputes_the_twist_from_the_dumps(runs):
     assert row["T_M_over_T0"] == pytest.approx(result["T_M_over_T0"], rel=1e-9)
     # the probe's settings as it ran with them: unset threshold = sliding_factor, unset cap = none
     assert row["probe_sliding_factor"] == 10.0 and math.isnan(row["probe_max_strain"])
-    # eq. 5 measured on the fibres: the exponent is of the order of mu_m r / p^2
-    assert 0.3 < row["mu_eq5"] < 1.2
+    # eq. 5 measured on the fibres: the exponent is of the order of mu_m r / p^2. Measured 0.727
+    # (seed 1, this run) and 0.458 (seed 2); rolling beads give 0.093 and 0.010, no friction 0.029, 0.021
+    assert 0.4 < row["mu_eq5"] < 0.85
 
 
 @pytest.mark.lammps

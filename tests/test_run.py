@@ -53,9 +53,11 @@ def test_twist_with_friction_amplifies(twisted_runs):
     r = twisted_runs["frozen"]
     # the twist is measured, not taken from the config, and it is a real twist
     assert 0.5 * 2 * math.pi < r["theta"] < 1.2 * 2 * math.pi
-    # friction amplifies: ln(T_M/T_0) of the order of the paper's 0.75 H
-    assert r["ln_T_M_over_T0"] > 0.3
-    assert r["ln_T_M_over_T0"] == pytest.approx(0.75 * r["H"], rel=0.5)
+    # friction amplifies: ln(T_M/T_0) of the order of the paper's 0.75 H. Measured ln / H on this
+    # 4-fibre yarn: 0.859 (seed 1, this run; one and two ranks give it to all digits) and 0.485
+    # (seed 2), the scatter of a 4-fibre section; rolling beads give 0.085 and 0.023, no friction
+    # ln = 0.020 and 0.040 at H_nominal 1.16
+    assert 0.45 * r["H"] < r["ln_T_M_over_T0"] < 0.95 * r["H"]
 
 
 def test_without_friction_twist_does_not_amplify(twisted_runs):
@@ -77,28 +79,29 @@ def test_every_run_reports_the_bead_chain_friction(tmp_path):
     assert cal["twist_friction"]["effective"] < 0.08
 
 
-def test_a_run_killed_during_a_stage_resumes_from_the_last_stage_and_agrees(tmp_path):
-    overrides = ["protocol.twist_turns=0"]
-    reference = _run(tmp_path, "reference", *overrides)
-    b = build(load_config(overrides=TINY + overrides), tmp_path / "killed")
+def test_a_twisted_run_killed_during_the_separation_resumes_after_the_twist_and_agrees(twisted_runs, tmp_path):
+    reference = twisted_runs["frozen"]
+    b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "killed")
     proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    state = b.directory / STATE_FILE
-    deadline = time.time() + 120
+    state, history = b.directory / STATE_FILE, b.directory / "history_separate.csv"
+    deadline = time.time() + 300
     while time.time() < deadline and proc.poll() is None:
-        if state.exists() and "stretch" in json.loads(state.read_text())["stages"]:
+        # killed once the separation has written a few chunks of its history
+        if history.exists() and len(history.read_text().splitlines()) > 3:
             break
         time.sleep(0.05)
     assert proc.poll() is None, "the run ended before it could be killed"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     done = json.loads(state.read_text())["stages"]
-    assert "stretch" in done and "separate" not in done
-    stretch_steps = done["stretch"]["steps"]
+    assert "twist" in done and "separate" not in done
+    twist_steps = done["twist"]["steps"]
     resumed = run(b.directory, quiet=True)
-    # the stretch was not redone, and the result is the uninterrupted one
-    assert resumed["stages"]["stretch"]["steps"] == stretch_steps
-    assert resumed["T_M_over_T0"] == pytest.approx(reference["T_M_over_T0"], rel=0.02)
+    # the twist was not redone, and the result is the uninterrupted one: measured equal to all digits
+    assert resumed["stages"]["twist"]["steps"] == twist_steps
+    assert resumed["theta"] == reference["theta"]
+    assert resumed["T_M_over_T0"] == pytest.approx(reference["T_M_over_T0"], rel=1e-9)
     json.loads((b.directory / RESULT_FILE).read_text())  # complete, valid JSON
 
 
@@ -172,8 +175,9 @@ def test_two_mpi_ranks_agree_with_one(twisted_runs, tmp_path):
     b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "mpi")
     r = run(b.directory, quiet=True, ranks=2)
     assert "on 2 procs" in (b.directory / "log.lammps").read_text()
-    assert r["ln_T_M_over_T0"] == pytest.approx(twisted_runs["frozen"]["ln_T_M_over_T0"], rel=0.05)
-    assert r["theta"] == pytest.approx(twisted_runs["frozen"]["theta"], rel=0.02)
+    # measured: T_M / T_0 equal to all digits, theta to 1e-14 (the sums run in another order)
+    assert r["ln_T_M_over_T0"] == pytest.approx(twisted_runs["frozen"]["ln_T_M_over_T0"], rel=1e-9)
+    assert r["theta"] == pytest.approx(twisted_runs["frozen"]["theta"], rel=1e-9)
 
 
 def test_displacement_control_zero_twist_and_twist(twisted_runs, tmp_path):
@@ -183,8 +187,10 @@ def test_displacement_control_zero_twist_and_twist(twisted_runs, tmp_path):
     assert untwisted["T_M_over_T0"] == pytest.approx(1.0, abs=0.10)
     # the peak grip force is amplified by the twist, as in the paper's experiments, and
     # is of the size the force-controlled protocol finds
-    assert twisted["ln_T_M_over_T0"] > 0.3
-    assert twisted["ln_T_M_over_T0"] == pytest.approx(twisted_runs["frozen"]["ln_T_M_over_T0"], rel=0.35)
+    # measured: ln 0.839 against 0.9995 under force control (ratio 0.839, seed 1): the grips stop
+    # at the peak force, which the force ramp overshoots by its rate; no friction gives ln < 0.05
+    ratio = twisted["ln_T_M_over_T0"] / twisted_runs["frozen"]["ln_T_M_over_T0"]
+    assert 0.75 < ratio < 0.93
     history = (tmp_path / "grips_twisted" / "history_separate.csv").read_text().splitlines()
     assert history[0].startswith("step,time,displacement,T,")
 
