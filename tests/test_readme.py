@@ -1,12 +1,136 @@
-"""The README's set-up commands are the ones CI runs."""
+"""The README's set-up commands are the ones CI runs, and the numbers it quotes are the committed runs'.
 
+The runs behind the numbers are committed in validation/run_checks/readme_runs/ (their
+result.json, config.toml, gzipped histories, what `yarnmd run` printed in run.out, and its
+CPU time in time.txt); validation/run_checks/readme_runs/README.md has the commands.
+"""
+
+import json
+import math
+import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
+RUNS = ROOT / "validation" / "run_checks" / "readme_runs"
+README = ROOT / "README.md"
+FIRST = "python3 -m venv .venv && .venv/bin/pip install . && .venv/bin/yarnmd run -o my-yarn"
+TESTS = 'python3 -m venv .venv && .venv/bin/pip install ".[test]" && .venv/bin/pytest -q'
 
 
-def test_ci_runs_the_readme_test_command_exactly():
-    readme = (ROOT / "README.md").read_text()
+def readme() -> str:
+    return README.read_text()
+
+
+def sh_blocks(text: str) -> list[str]:
+    """The contents of the ```sh blocks of a Markdown text, in order."""
+    return [b.strip() for b in re.findall(r"```sh\n(.*?)```", text, flags=re.S)]
+
+
+def result(name: str) -> dict:
+    return json.loads((RUNS / name / "result.json").read_text())
+
+
+def cpu_seconds(name: str) -> float:
+    """user + sys CPU seconds of the run, from the `time` line in time.txt."""
+    m = re.search(r"user ([0-9.]+) s, sys ([0-9.]+) s", (RUNS / name / "time.txt").read_text())
+    return float(m[1]) + float(m[2])
+
+
+def test_the_readme_gives_the_two_set_up_commands_first():
+    blocks = sh_blocks(readme())
+    assert blocks[:2] == [FIRST, TESTS]
+
+
+def test_ci_runs_the_readme_commands_exactly():
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    first, tests = sh_blocks(readme())[:2]
+    assert first in ci and tests in ci
+    # the test command runs last, so that pytest's summary closes the CI log
+    assert [line for line in ci if line.strip()][-1] == tests
+
+
+def test_ci_builds_the_docs_strictly():
     ci = (ROOT / ".ci" / "run").read_text()
-    command = next(line for line in ci.splitlines() if "pytest" in line)
-    assert f"\n{command}\n" in readme
+    assert re.search(r"^\.venv/bin/mkdocs build --strict\b", ci, flags=re.M)
+
+
+def test_ci_checks_what_the_first_command_prints():
+    ci = (ROOT / ".ci" / "run").read_text()
+    for printed in ("T_M/T_0 = ", "(ln = ", "  H = ", " predicts T_M/T_0 = "):
+        assert printed in ci
+    assert "my-yarn/" in (ROOT / ".gitignore").read_text().splitlines()
+
+
+def test_the_readme_is_short():
+    assert len(readme().splitlines()) < 200
+
+
+def test_the_readme_shows_what_the_committed_default_run_printed():
+    printed = (RUNS / "default_yarn" / "run.out").read_text().replace("default_yarn/", "my-yarn/")
+    block = re.search(r"```text\n(.*?)```", readme(), flags=re.S)[1]
+    assert block == printed
+
+
+def test_the_committed_default_run_printed_its_result():
+    r = result("default_yarn")
+    printed = (RUNS / "default_yarn" / "run.out").read_text()
+    assert r["status"] == "done"
+    assert f"T_M/T_0 = {r['T_M_over_T0']:.4g} (ln = {r['ln_T_M_over_T0']:.3f})" in printed
+    assert f"H = {r['H']:.3g} " in printed
+    assert r["ln_T_M_over_T0"] == pytest.approx(math.log(r["T_M_over_T0"]), rel=1e-12)
+    # issue 23: a run does not tell its user a cause the data do not show
+    assert "pressure" not in printed
+
+
+def test_the_readme_quotes_the_committed_numbers():
+    text = readme()
+    r = result("default_yarn")
+    cpu = f"about {cpu_seconds('default_yarn'):.0f} s of CPU time"
+    assert cpu in text and cpu in (ROOT / "docs" / "guide" / "run.md").read_text()
+    assert f"T_M/T_0 = {r['T_M_over_T0']:.3g}" in text
+    four = result("four_fibre_yarn")
+    mu_eq5 = four_fibre_mu_eq5()
+    assert (f"T_M/T_0 = {four['T_M_over_T0']:.4g}, ln(T_M/T_0) = {four['ln_T_M_over_T0']:.2f}, "
+            f"mu_eq5 = {mu_eq5:.3f}") in text
+
+
+def four_fibre_mu_eq5() -> float:
+    """mu_eq5 of the 4-fibre yarn, from `yarnmd analyze`'s committed results.csv."""
+    import csv
+
+    with open(RUNS / "analysis" / "results.csv") as f:
+        rows = {Path(row["run"]).name: row for row in csv.DictReader(f)}
+    return float(rows["four_fibre_yarn"]["mu_eq5"])
+
+
+def test_the_docs_quote_the_committed_four_fibre_numbers():
+    four, rotating = result("four_fibre_yarn"), result("four_fibre_rotating")
+    guide = ROOT / "docs" / "guide"
+    assert f"comes out at {four_fibre_mu_eq5():.3f} for mu_m = 0.5" in (guide / "analyze.md").read_text()
+    assert (f"ln(T_M / T_0) falls from {four['ln_T_M_over_T0']:.2f} to {rotating['ln_T_M_over_T0']:.2f}"
+            in (guide / "build.md").read_text())
+
+
+@pytest.mark.parametrize("statement", [
+    "add up like a pressure",            # the contact ratios are against the fibre's own confinement
+    "No saturation", "(no saturation)",  # the last local slopes are 0.2 to 0.4
+    "agree with each other to 1 to 2 %",  # one point differs by 6.3 %
+    "the N trend is ten times that",     # seeds were varied at N = 20 only
+    "both give ln(T_M/T_0) = 1.109",     # 1.109 is a yarnmd 0.1.0 yarn, not the default yarn
+])
+def test_the_statements_issue_23_refuted_are_gone(statement):
+    for page in [README, *sorted((ROOT / "docs").rglob("*.md"))]:
+        assert statement not in page.read_text(), page.relative_to(ROOT)
+
+
+def test_the_readme_alphas_are_the_fig2c_campaigns():
+    # validation/fig2c/series_table.md, written by validation/fig2c/summarize.py
+    table = (ROOT / "validation" / "fig2c" / "series_table.md").read_text()
+    quoted = []
+    for n in (10, 20, 40, 100):
+        cells = [c.strip() for c in re.search(rf"^\| grips: N={n}, mu_m=0.5 \|(.*)$", table, flags=re.M)[1].split("|")]
+        alpha, error = float(cells[3]), float(cells[4])
+        quoted.append(f"{alpha:.2f} +- {error:.2f}")
+    assert "| alpha (the paper: 0.85) | " + " | ".join(quoted) + " |" in readme()
