@@ -70,7 +70,8 @@ plugins:
         python:
           paths: [.]
           options:
-            docstring_style: sphinx
+            # the docstrings are plain text with ``code``: no section parsing, so no warnings from it
+            docstring_style: null
             show_source: false
             show_root_heading: true
             members_order: source
