@@ -90,6 +90,8 @@ def test_the_readme_quotes_the_committed_numbers():
     cpu = f"about {cpu_seconds('default_yarn'):.0f} s of CPU time"
     assert cpu in text and cpu in (ROOT / "docs" / "guide" / "run.md").read_text()
     assert f"T_M/T_0 = {r['T_M_over_T0']:.3g}" in text
+    assert f"N = {r['N']} fibres, {r['geometry']['n_beads']:,} beads" in text
+    assert f"twisted by {r['theta_turns']:.3g} turns" in text
     four = result("four_fibre_yarn")
     mu_eq5 = four_fibre_mu_eq5()
     assert (f"T_M/T_0 = {four['T_M_over_T0']:.4g}, ln(T_M/T_0) = {four['ln_T_M_over_T0']:.2f}, "
