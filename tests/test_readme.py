@@ -93,6 +93,8 @@ def test_the_readme_quotes_the_committed_numbers():
     assert f"N = {r['N']} fibres, {r['geometry']['n_beads']:,} beads" in text
     assert f"twisted by {r['theta_turns']:.3g} turns" in text
     four = result("four_fibre_yarn")
+    assert f"(1 turn, {four['geometry']['n_beads']} beads)" in text
+    assert f"eq. 2 gives at its H ({r['eq2_T_M_over_T0']:.2g})" in text
     mu_eq5 = four_fibre_mu_eq5()
     assert (f"T_M/T_0 = {four['T_M_over_T0']:.4g}, ln(T_M/T_0) = {four['ln_T_M_over_T0']:.2f}, "
             f"mu_eq5 = {mu_eq5:.3f}") in text
