@@ -45,8 +45,11 @@ def test_a_committed_point_reruns_to_its_committed_result(campaign, tmp_path):
     cfg = load_config(source / "config.toml")
     result = run(build(cfg, tmp_path / "point").directory, quiet=True)
     assert result["status"] == "done"
-    assert {s: v["steps"] for s, v in result["stages"].items()} == \
-        {s: v["steps"] for s, v in committed["stages"].items()}
+    # the stretch and the twist take the same steps; the separation may run on past the peak
+    # for another number of chunks (its stopping rule changed since yarnmd 0.1.0: collapse's
+    # point took 2124 steps then, 4248 now, with the same T_M to all digits)
+    for stage in ("stretch", "twist"):
+        assert result["stages"][stage]["steps"] == committed["stages"][stage]["steps"], stage
     for key in SAME:
         if key in committed:
             assert result[key] == committed[key], key
