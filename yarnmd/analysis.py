@@ -289,6 +289,13 @@ def fit_twist_law(table: pd.DataFrame) -> TwistLawFit:
                        rms_eq6b=rms(y - table["eq6b_ln"].to_numpy(float)))
 
 
+def continuous_fit(rows: list[dict]) -> TwistLawFit | None:
+    """The twist law fitted over the runs of continuous fibres among ``rows`` (None if none):
+    eq. 2 is for two brushes of continuous fibres; staple runs compare with eq. 7b."""
+    continuous = [r for r in rows if r["fibres"] == "continuous"]
+    return fit_twist_law(pd.DataFrame(continuous)) if continuous else None
+
+
 @dataclass
 class Analysis:
     """The analysis of a set of run folders. ``compute()`` returns self; results after it."""
@@ -308,10 +315,16 @@ class Analysis:
                 self.skipped.append((str(folder), str(exc)))
             except (OSError, ValueError, KeyError, IndexError) as exc:
                 self.skipped.append((str(folder), f"unreadable: {type(exc).__name__}: {exc}"))
-        continuous = [r for r in self.rows if r["fibres"] == "continuous"]
-        # eq. 2's twist law is for two brushes of continuous fibres; staple runs compare with eq. 7b
-        self._fit = fit_twist_law(pd.DataFrame(continuous)) if continuous else None
+        self._fit = continuous_fit(self.rows)
         return self
+
+    @classmethod
+    def from_rows(cls, rows: list[dict], skipped: list) -> "Analysis":
+        """The analysis of rows made before (:mod:`yarnmd.campaign` keeps them), computed."""
+        a = cls(patterns=[])
+        a.rows, a.skipped = list(rows), list(skipped)
+        a._fit = continuous_fit(a.rows)
+        return a
 
     def _need(self):
         if self._fit is None and not self.rows and not self.skipped:
