@@ -12,7 +12,10 @@ done when its folder's ``result.json`` says so; ``run`` skips done ones and resu
 others, so the campaign survives a stop. ``table`` reads every folder and writes
 ``table.csv`` and ``table.md``: ln(T_M/T_0), theta and R after the twist and at t_M, the
 separation's cost in steps and wall time, and the loading at which a quarter and half of
-the fibres slid.
+the fibres slid. The slip of the fibres against their radius comes from the end frames
+once, and is kept in ``slips.json`` with a fingerprint of the run (its config.toml and
+result.json): ``table`` reads it from there while the run is unchanged, so it needs no
+frames, and from the frames of a variant run or rerun since.
 """
 
 from __future__ import annotations
@@ -30,12 +33,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from yarnmd import campaign
 from yarnmd.analysis import read_positions
 from yarnmd.files import run_file
 from yarnmd.measure import slips_from_displacements
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "runs"
+#: slip_by_radius of every finished variant: {variant: {"fingerprint": ..., "slip": {...}}}
+SLIPS = HERE / "slips.json"
 
 GRIPS = "protocol.twist_hold=\"grips\""
 
@@ -232,6 +238,15 @@ def slip_by_radius(path: Path) -> dict:
             "slip_outer_half": float(fibres.slip.iloc[half:].median() / length)}
 
 
+def slips(name: str, path: Path, kept: dict) -> dict:
+    """slip_by_radius of a finished variant: as kept in SLIPS while its run is the same
+    (same fingerprint), else from its end frames (and kept)."""
+    fingerprint = campaign.fingerprint(path)
+    if kept.get(name, {}).get("fingerprint") != fingerprint:
+        kept[name] = {"fingerprint": fingerprint, "slip": slip_by_radius(path)}
+    return kept[name]["slip"]
+
+
 def _first(history: pd.DataFrame, fraction: float) -> float:
     hit = history[history.sliding_fraction >= fraction]
     return float(math.log(hit.t_over_t0.iloc[0])) if len(hit) else float("nan")
@@ -239,6 +254,7 @@ def _first(history: pd.DataFrame, fraction: float) -> float:
 
 def table() -> pd.DataFrame:
     rows = []
+    kept = json.loads(SLIPS.read_text()) if SLIPS.exists() else {}
     for name, (point, overrides) in VARIANTS.items():
         path = folder(name)
         f = path / "result.json"
@@ -263,11 +279,12 @@ def table() -> pd.DataFrame:
                 "R_twist_mm": 1e3 * r["R"], "R_t_M_mm": 1e3 * r["R_at_t_M"],
                 "ln_t_quarter_sliding": _first(quasi, 0.25), "ln_t_half_sliding": _first(quasi, 0.5),
                 "separate_steps": r["steps"]["separate"], "separate_wall_s": r["wall_time_s"]["separate"],
-                **slip_by_radius(path),
+                **slips(name, path, kept),
             })
         else:
             row["error"] = r.get("error", "")
         rows.append(row)
+    SLIPS.write_text(json.dumps(kept, indent=1) + "\n")  # the slip columns in their order
     df = pd.DataFrame(rows)
     df.to_csv(HERE / "table.csv", index=False, float_format="%.5g")
     cols = ["variant", "twist_hold", "ln_TM_T0", "eq2_ln", "eq6b_ln", "H", "theta_twist", "theta_t_M", "R_twist_mm",
