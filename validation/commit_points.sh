@@ -1,15 +1,13 @@
 #!/usr/bin/env bash
-# Commit the finished points of a validation sweep (those with run.done) with the files
-# that yarnmd analyze needs to redo its analysis (results, histories, the end frames), not
-# restarts or data files; then the sweep's own files and its analysis.
+# Commit the finished points of a validation sweep (those with run.done): results, configs
+# and histories, which the summaries read; not restarts, data files or end frames (a
+# point's config.toml makes them again: validation/README.md). Then the sweep's own files.
 #   bash validation/commit_points.sh validation/staple "message"
 set -euo pipefail
 cd "$1"
 for point in runs/points/*/; do
   [ -f "$point/run.done" ] || continue
-  git add -f -- "$point"{run.done,result.json,config.toml} "$point"history_*.csv \
-             "$point"{twist_end.lammpstrj,separate_end.lammpstrj}
-  [ -f "$point/separate_end_bonds.dump" ] && git add -f -- "$point/separate_end_bonds.dump"
+  git add -f -- "$point"{run.done,result.json,config.toml} "$point"history_*.csv
 done
 [ -d runs/analysis ] && git add -f -- runs/analysis
 for f in sweep*.toml summarize.py RESULTS.md table.md summary.csv fig*.png fig*.pdf; do

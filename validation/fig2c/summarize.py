@@ -2,8 +2,10 @@
 
     python validation/fig2c/summarize.py
 
-Analyses every finished point under runs/points/ (yarnmd analyze into analysis/), then
-writes summary.json and series_table.md: alpha per (N, mu_m) series from the twisted runs
+Reads the analysed rows of every point under runs/points/ from the campaign's cache,
+analysed_runs.jsonl.gz (yarnmd.campaign; ``python validation/cache_runs.py fig2c`` writes it
+again from the run folders, after a point is added or rerun), writes yarnmd analyze's tables,
+figures and report into analysis/, then summary.json and series_table.md: alpha per (N, mu_m) series from the twisted runs
 at the base loading rate of their N (BASE_RATE; N = 100 at half of it, with its series at
 BASE_RATE beside it), ln(T_M/T_0) = alpha mu_m theta^2 R / L with theta and R measured after
 the twist, against the paper's 0.85; the quasi-static check (every run against the same
@@ -22,7 +24,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from yarnmd.analysis import PAPER_ALPHA, Analysis, fit_twist_law
+from yarnmd import campaign
+from yarnmd.analysis import PAPER_ALPHA, fit_twist_law
 from yarnmd.report import write_analysis
 
 HERE = Path(__file__).resolve().parent
@@ -46,7 +49,7 @@ PROBE = ["probe_sliding_factor", "probe_max_strain"]  # the probe schedule's own
 
 
 def main():
-    a = Analysis([HERE / "runs" / "points" / "*"]).compute()
+    a = campaign.load_campaign(HERE)
     write_analysis(a, HERE / "analysis")
     table = a.table
     # A point twisted with a ramp of the twisting forces (sweep_5) stands in for the same point
@@ -61,9 +64,9 @@ def main():
     # The series: L/R = 60, phi = 0.8, with friction, at the base rate of their N and (where
     # that is slower) at BASE_RATE too
     table["base_rate"] = [base_rate(n) for n in table["N"]]
-    campaign = (np.isclose(table["L_over_R_nominal"], 60) & (table["mu_m"] > 0)
+    in_series = (np.isclose(table["L_over_R_nominal"], 60) & (table["mu_m"] > 0)
                 & np.isclose(table["packing_fraction_nominal"], 0.8))
-    base = table[campaign & (np.isclose(table["loading_rate"], table["base_rate"])
+    base = table[in_series & (np.isclose(table["loading_rate"], table["base_rate"])
                              | np.isclose(table["loading_rate"], BASE_RATE)
                              | np.isclose(table["loading_rate"], COMMON_RATE))]
     # A point run at one rate with two sets of probe settings (N = 100, 3.02 turns: sweep_6 with
@@ -97,7 +100,7 @@ def main():
     twisted_in_group = base.assign(twisted=base["theta_nominal"] > 0).groupby(group)["twisted"].transform("sum")
     base = base[base["usual"] | (twisted_in_group >= MIN_TWISTED)]
     series = {}
-    for (hold, n, mu, rate), rows in base.groupby(group):
+    for (hold, n, mu, rate), rows in campaign.series(base, group).items():
         if hold != "grips":  # the untwisted runs of each friction belong to every hold
             rows = pd.concat([rows, base[(base["twist_hold"] == "grips") & (base["N"] == n) & (base["mu_m"] == mu)
                                          & np.isclose(base["loading_rate"], rate) & (base["theta_nominal"] == 0)]])
@@ -112,7 +115,7 @@ def main():
                                                 (twisted["mu_eq5_sliding"] / mu).median()),
                                             "slip_r_correlation": float(twisted["slip_r_correlation"].median())}
     overall = {}  # every friction together, per hold and N, at the usual rates
-    for (hold, n, rate), rows in base[base["usual"]].groupby(["twist_hold", "N", "loading_rate"]):
+    for (hold, n, rate), rows in campaign.series(base[base["usual"]], ["twist_hold", "N", "loading_rate"]).items():
         overall[label(hold, n, rate)] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
                                          "ln_max": float(rows["ln_T_M_over_T0"].max())}
     # the quasi-static check: every run against the same point (same probe settings, so that the
@@ -120,9 +123,7 @@ def main():
     same_point = ["twist_hold", "N", "mu_m", "theta_nominal", "L_over_R_nominal", "packing_fraction_nominal",
                   "twist_ramp_time", "loading_schedule", "prestrain", "contact_model", "separation_criterion",
                   "separation_damping"] + PROBE
-    runs = table.assign(doubled=2 * table["loading_rate"])
-    pairs = runs.merge(runs, left_on=same_point + ["doubled"], right_on=same_point + ["loading_rate"],
-                       suffixes=("_slow", "_fast"))
+    pairs = campaign.quasi_static_pairs(table, same_point)
     rate_checks = [{"N": int(c["N"]), "mu_m": float(c["mu_m"]), "turns_nominal": float(c["theta_nominal"] / (2 * math.pi)),
                     "H": float(c["H_fast"]), "loading_rate": float(c["loading_rate_slow"]),
                     "base_rate": float(c["base_rate_fast"]), "ln_fast": float(c["ln_T_M_over_T0_fast"]),
@@ -131,8 +132,8 @@ def main():
                    for _, c in pairs.sort_values(["N", "mu_m", "loading_rate_slow"]).iterrows()]
     # fig. 2(b): one twist at several lengths; ln = alpha mu_m theta^2 R / L predicts ln * L / R constant
     lengths = []
-    for (hold, n, mu, theta), rows in table[table["theta_nominal"] > 0].groupby(
-            ["twist_hold", "N", "mu_m", "theta_nominal"]):
+    for (hold, n, mu, theta), rows in campaign.series(table[table["theta_nominal"] > 0],
+                                                      ["twist_hold", "N", "mu_m", "theta_nominal"]).items():
         if rows["L_over_R_nominal"].round().nunique() < 2:
             continue
         for _, r in rows.sort_values("L_over_R").iterrows():
