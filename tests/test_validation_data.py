@@ -1,0 +1,80 @@
+"""What validation/ commits: every summary's inputs for every committed point, and no plain frames.
+
+A campaign's summary reads small per-run products only: result.json (bending, optimal_radius,
+rupture, speedups, staple), the analysed-runs cache with the separation histories and one end
+frame (fig2c, collapse: yarnmd.campaign), the histories (twist_hold). The large end frames need
+not be committed, and none is committed uncompressed.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from yarnmd import campaign
+from yarnmd.files import run_file
+
+ROOT = Path(__file__).resolve().parents[1]
+VALIDATION = ROOT / "validation"
+sys.path.insert(0, str(VALIDATION))
+from cache_runs import CAMPAIGNS  # noqa: E402
+
+#: Campaigns whose summaries read each point's result.json (through yarnmd.sweep.point_results or alike).
+RESULT_READERS = ("bending", "optimal_radius", "rupture", "speedups", "staple")
+
+
+def committed(under: str = "validation") -> list[str]:
+    """The files git tracks under ``under`` (skips the test outside a git checkout)."""
+    try:
+        out = subprocess.run(["git", "ls-files", "-z", "--", under], cwd=ROOT, capture_output=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout")
+    return [f for f in out.stdout.decode().split("\0") if f]
+
+
+def committed_points(name: str) -> list[Path]:
+    """The run folders of campaign ``name`` that git tracks (those with a config.toml)."""
+    return sorted({(ROOT / f).parent for f in committed(f"validation/{name}") if f.endswith("/config.toml")
+                   and "/runs" in f})
+
+
+@pytest.mark.parametrize("name", sorted(CAMPAIGNS))
+def test_every_committed_point_of_a_cached_campaign_is_in_its_cache_with_its_history(name):
+    root = VALIDATION / name
+    assert campaign.check_cache(root) == []  # each run folder there, none changed since the cache
+    _, entries = campaign.read_cache(root)
+    cached = {root / e["run"] for e in entries}
+    assert set(committed_points(name)) <= cached
+    done = [root / e["run"] for e in entries if "row" in e]
+    assert len(done) >= 40
+    for folder in done:
+        assert run_file(folder, "history_separate.csv").exists(), folder
+    assert campaign.frame_needed(root).exists()
+
+
+@pytest.mark.parametrize("name", RESULT_READERS)
+def test_every_committed_point_of_a_result_reading_campaign_has_its_result(name):
+    points = committed_points(name)
+    assert points
+    for folder in points:
+        assert (folder / "result.json").exists(), folder
+
+
+def test_twist_hold_table_inputs_exist_for_every_finished_variant():
+    import json
+
+    kept = json.loads((VALIDATION / "twist_hold" / "slips.json").read_text())
+    fingerprints = {v["fingerprint"] for v in kept.values()}
+    results = [ROOT / f for f in committed("validation/twist_hold") if f.endswith("/result.json")]
+    assert len(results) >= 20
+    for f in results:
+        if json.loads(f.read_text()).get("status") == "done":
+            assert run_file(f.parent, "history_separate.csv").exists(), f.parent
+            # its slip against radius kept, for the run as it is (experiments.py table needs no frames)
+            assert campaign.fingerprint(f.parent) in fingerprints, f.parent
+
+
+def test_no_run_frame_is_committed_uncompressed():
+    plain = [f for f in committed() if "/runs" in f and f.endswith((".lammpstrj", ".dump"))]
+    assert plain == [], f"{len(plain)} uncompressed frames, e.g. {plain[:3]}"
