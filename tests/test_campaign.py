@@ -92,10 +92,12 @@ def test_a_loaded_campaign_is_the_analysis_of_its_runs_to_the_last_digit(tiny_ca
     direct = Analysis([root / "runs" / "points" / "*"]).compute()
     campaign.write_cache(root)
     # the frames are not needed any more, but for the most twisted run's (the yarn figure)
-    (root / "runs" / "points" / "straight" / "twist_end.lammpstrj").unlink()
     (root / "runs" / "points" / "straight" / "separate_end.lammpstrj").unlink()
     (root / "runs" / "points" / "straight" / "separate_end_bonds.dump").unlink()
     assert campaign.frame_needed(root) == root / "runs" / "points" / "twisted" / "twist_end.lammpstrj"
+    # a run without all its frames (here its twist_end only) cannot be analysed again:
+    # named, not counted as differing
+    assert campaign.reanalyse(root) == ["runs/points/straight: frames not here, not checked"]
     loaded = campaign.load_campaign(root)
     pd.testing.assert_frame_equal(loaded.table, direct.table, check_exact=True)
     assert loaded.skipped == direct.skipped and "not finished" in loaded.skipped[0][1]

@@ -54,6 +54,8 @@ CACHE = "analysed_runs.jsonl.gz"
 POINTS = ("runs/points/*",)
 #: The columns a campaign's series are formed by: twist hold, N, mu_m, loading rate (per L/c).
 SERIES = ("twist_hold", "N", "mu_m", "loading_rate")
+#: The end frames a run's analysis reads (a run without them is not analysed again).
+FRAMES = ("twist_end.lammpstrj", "separate_end.lammpstrj")
 #: The files a run's fingerprint covers (those that exist): what a run was asked to do and
 #: what it gave, both committed (state.json and the restarts are not).
 FINGERPRINTED = ("config.toml", "result.json")
@@ -145,7 +147,7 @@ def reanalyse(campaign: str | Path, runs=None) -> list[str]:
     for e in entries:
         if runs is not None and e["run"] not in runs:
             continue
-        if "row" in e and not run_file(root / e["run"], "twist_end.lammpstrj").exists():
+        if "row" in e and not all(run_file(root / e["run"], name).exists() for name in FRAMES):
             out.append(f"{e['run']}: frames not here, not checked")
             continue
         fresh = json.loads(json.dumps(_entry(root / e["run"], root, *_analysed(root / e["run"], head["profiles"]))))
