@@ -98,6 +98,9 @@ def test_a_loaded_campaign_is_the_analysis_of_its_runs_to_the_last_digit(tiny_ca
     # a run without all its frames (here its twist_end only) cannot be analysed again:
     # named, not counted as differing
     assert campaign.reanalyse(root) == ["runs/points/straight: frames not here, not checked"]
+    # and writing the cache again keeps its row: the same bytes
+    before = (root / campaign.CACHE).read_bytes()
+    assert campaign.write_cache(root).read_bytes() == before
     loaded = campaign.load_campaign(root)
     pd.testing.assert_frame_equal(loaded.table, direct.table, check_exact=True)
     assert loaded.skipped == direct.skipped and "not finished" in loaded.skipped[0][1]

@@ -98,12 +98,19 @@ def _runs(root: Path, patterns) -> list[Path]:
 def write_cache(campaign: str | Path, patterns=POINTS, profiles: bool = True) -> Path:
     """Analyse every run folder of ``campaign`` (``patterns`` relative to it) and write its
     cache, ``campaign/analysed_runs.jsonl.gz``: one JSON line per run (analysed or skipped
-    with the reason), gzipped without a time stamp, so the same runs give the same bytes.
+    with the reason), gzipped without a time stamp, so the same runs give the same bytes. A
+    run already in the cache, unchanged and without its end frames keeps its cached row.
     Returns the cache's path."""
     root = Path(campaign).resolve()
     folders = _runs(root, patterns)
+    # a run analysed before, unchanged since and whose frames are gone (not committed) keeps its row
+    kept = {e["run"]: e for e in read_cache(root)[1] if "row" in e} if (root / CACHE).exists() else {}
     lines = [json.dumps({"yarnmd_campaign_cache": 1, "patterns": list(patterns), "profiles": profiles})]
     for folder in folders:
+        old = kept.get(folder.relative_to(root).as_posix())
+        if old and old["fingerprint"] == fingerprint(folder) and not all(run_file(folder, f).exists() for f in FRAMES):
+            lines.append(json.dumps(old))
+            continue
         a = Analysis([folder], profiles=profiles).compute()
         lines.append(json.dumps(_entry(folder, root, a.rows[0]) if a.rows else
                                 _entry(folder, root, reason=a.skipped[0][1])))
