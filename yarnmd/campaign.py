@@ -38,13 +38,14 @@ import gzip
 import hashlib
 import io
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .analysis import Analysis, TwistLawFit, analyze_run, find_runs, fit_twist_law, read_positions, slope_through_origin
+from .analysis import Analysis, TwistLawFit, analyze_run, find_runs, fit_twist_law
+from .fits import line_fit, slope_through_origin
+from .run_output import read_positions
 from .errors import YarnmdError
 from .files import run_file
 
@@ -220,19 +221,11 @@ def fit_through_origin(x, y) -> tuple[float, float, int]:
 
 
 def fit_line(x, y) -> dict:
-    """y = slope x + intercept by least squares: slope, intercept, their standard errors
-    (from the residuals with n - 2 degrees of freedom; NaN below three points) and n."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    slope, intercept = np.polyfit(x, y, 1)
-    n = len(x)
-    slope_err = intercept_err = float("nan")
-    sxx = float(np.sum((x - x.mean()) ** 2))
-    if n > 2 and sxx > 0:
-        s2 = float(np.sum((y - slope * x - intercept) ** 2)) / (n - 2)
-        slope_err = math.sqrt(s2 / sxx)
-        intercept_err = math.sqrt(s2 * (1 / n + x.mean() ** 2 / sxx))
-    return {"slope": float(slope), "intercept": float(intercept), "slope_stderr": slope_err,
-            "intercept_stderr": intercept_err, "n": n}
+    """y = slope x + intercept by least squares (yarnmd.fits.line_fit): slope, intercept, their
+    standard errors (n - 2 degrees of freedom; NaN below three points) and n."""
+    line = line_fit(x, y)
+    return {"slope": line.slope, "intercept": line.intercept, "slope_stderr": line.slope_stderr,
+            "intercept_stderr": line.intercept_stderr, "n": line.n}
 
 
 def series_fits(table: pd.DataFrame, by=SERIES) -> dict[tuple, TwistLawFit]:
