@@ -24,6 +24,15 @@ spacing l joined by axial springs. Everything here is SI and free of LAMMPS:
   twist, which then creeps for hundreds of L/c; a smaller stretch drag leaves the axial
   ringing for as long. protocol.separation_damping (0: none) gives the separation drag
   the same way as the twist drag.
+- ghost cutoff (comm_modify cutoff, m): how far beyond its own slab of the yarn an MPI rank
+  sees the beads of its neighbours. Both beads of a bond must be within it, or the run ends
+  with "Bond atoms I J missing". The pulled fibres reach the strain prestrain max_tension_ratio
+  (100 % by default), and where one slides out of the other brush in the fast probe its
+  bonds stretch further: 2.54 l at a mean strain of 54 % (N = 20, mu_m = 1, 3.02 turns, whose
+  run on two ranks ended there with the pair cutoff d + skin = 1.1 mm as the ghost cutoff).
+  So the ghost cutoff is l (1 + 3 prestrain max_tension_ratio) + skin, 2.1 mm by default, or
+  the contact cutoff d + skin when that is larger. A rank then copies a slab of beads twice as
+  thick from its neighbours, which one rank never does (nothing changes on one rank).
 """
 
 from __future__ import annotations
@@ -53,6 +62,7 @@ class BeadModel:
     separation_drag: float    # kg/s, fix viscous coefficient during a force separation (0: none)
     contact_damping: float    # 1/(m s), gamma_n = gamma_t of gran/hertz/history
     angle_stiffness: float = 0.0  # J, K of angle_style cosine, B / l; 0: no bending stiffness
+    ghost_cutoff: float = 0.0     # m, comm_modify cutoff: the longest bond a run reaches, plus the skin
 
     @classmethod
     def from_config(cls, cfg: Config) -> "BeadModel":
@@ -79,10 +89,25 @@ class BeadModel:
                    * math.sqrt(cfg.protocol.prestrain) * c / y.yarn_length,
                    contact_damping=_contact_damping(m.contact_modulus, m.poisson_ratio, m.contact_restitution,
                                                     mass, y.fibre_diameter),
-                   angle_stiffness=bending)
+                   angle_stiffness=bending, ghost_cutoff=ghost_cutoff(cfg))
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+#: The longest bond of a sliding fibre, as a multiple of the pulled fibres' mean strain (2.54 l,
+#: strain 1.54, was measured at a mean strain of 0.54: 2.9 times).
+BOND_STRAIN_EXCESS = 3.0
+
+
+def ghost_cutoff(cfg: Config) -> float:
+    """The ghost cutoff (m) of a run on several MPI ranks: the longest bond it can reach,
+    l (1 + BOND_STRAIN_EXCESS prestrain max_tension_ratio), plus the neighbour skin, and at
+    least the contact cutoff d plus the skin (see the module docstring)."""
+    y, p = cfg.yarn, cfg.protocol
+    skin = cfg.numerics.neighbor_skin * y.fibre_diameter
+    longest_bond = y.bead_spacing * (1.0 + BOND_STRAIN_EXCESS * p.prestrain * p.max_tension_ratio)
+    return max(longest_bond, y.fibre_diameter) + skin
 
 
 #: Overlap (as a fraction of d) at which the gran/hertz/history damping matches Tsuji's.

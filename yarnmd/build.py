@@ -21,15 +21,14 @@ import hashlib
 import json
 import os
 import shutil
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from .beads import BeadModel
 from .config import Config
-from .errors import YarnmdError
-from .files import atomic_write_json, atomic_write_text
+from .errors import UsageError, YarnmdError
+from .files import atomic_write_json, atomic_write_text, mkdtemp_shared
 from .geometry import YarnGeometry, build_geometry
 from .lammps_data import write_data
 from .lammps_input import render_inputs
@@ -95,7 +94,7 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
     try:
         parent.mkdir(parents=True, exist_ok=True)
         remove_stale_staging(parent)
-        staging = Path(tempfile.mkdtemp(dir=parent, prefix=f".{directory.name}.", suffix=STAGING_SUFFIX))
+        staging = mkdtemp_shared(dir=parent, prefix=f".{directory.name}.", suffix=STAGING_SUFFIX)
     except OSError as exc:
         raise YarnmdError(f"build: cannot create {str(directory)!r} in {str(parent)!r}: "
                           f"{exc.strerror or exc}") from None
@@ -115,13 +114,19 @@ def build(cfg: Config, directory: str | Path | None = None, template_dir: str | 
     return Build(directory=directory, config=cfg, geometry=geometry, beads=beads)
 
 
-#: The lock file of a run folder; a live ``yarnmd run`` holds it (see yarnmd.simulation.FolderLock).
+#: The lock file of a run folder; a live ``yarnmd run`` holds it (see yarnmd.run_folder.FolderLock).
 RUN_LOCK = ".yarnmd.lock"
 
 
 def _check_target(directory: Path, force: bool) -> None:
     if directory.exists() and not directory.is_dir():
         raise YarnmdError(f"build: {str(directory)!r} exists and is not a folder")
+    for above in directory.parents:  # build -o afile/x: mkdir would only say "File exists"
+        if above.exists() or above.is_symlink():
+            if not above.is_dir():
+                raise UsageError(f"build: cannot make {str(directory)!r}: {str(above)!r} is a file, not a folder; "
+                                 "choose another -o DIR")
+            break
     if directory.is_dir() and any(p.name != RUN_LOCK for p in directory.iterdir()):
         if not force:
             raise YarnmdError(f"build: {str(directory)!r} already exists and is not empty; "

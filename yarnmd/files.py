@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import errno
 import gzip
 import json
 import math
 import os
+import secrets
 import tempfile
 from pathlib import Path
 
@@ -13,24 +15,66 @@ from pathlib import Path
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` so that a reader sees the old file or the new one, never half.
 
-    Writes a temporary file in the same folder, flushes and fsyncs it, then os.replace()s it
-    over the target.
+    Writes a temporary file ``.<name>.<random>.tmp`` in the same folder, flushes and fsyncs
+    it, then renames it over the target. The file gets the mode a plain ``open`` would give
+    (0666 less the umask). Every step goes through a descriptor of the folder, so a folder
+    renamed meanwhile still gets the whole file and keeps no temporary one; any OSError
+    (a full disk, a folder made read-only) names ``path`` and leaves no temporary file.
     """
     path = Path(path)
     try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as exc:  # name the file meant, not the temporary one
+        folder = os.open(path.parent, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError as exc:
         raise type(exc)(exc.errno, exc.strerror, str(path)) from None
+    tmp = None
     try:
+        for _ in range(100):
+            name = f".{path.name}.{secrets.token_hex(4)}.tmp"
+            try:
+                fd = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666, dir_fd=folder)
+                break
+            except FileExistsError:
+                continue
+        else:  # pragma: no cover - 100 clashes of 32 random bits
+            raise FileExistsError(errno.EEXIST, "no free temporary name", str(path))
+        tmp = name
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        os.replace(tmp, path.name, src_dir_fd=folder, dst_dir_fd=folder)
+        tmp = None
+    except OSError as exc:  # name the file meant, not the temporary one
+        raise type(exc)(exc.errno, exc.strerror, str(path)) from None
+    finally:
+        if tmp is not None:
+            try:
+                os.unlink(tmp, dir_fd=folder)
+            except OSError:
+                pass
+        os.close(folder)
+
+
+def umask() -> int:
+    """The process's umask (read without changing it where /proc says it)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def mkdtemp_shared(**kwargs) -> Path:
+    """tempfile.mkdtemp, but with the mode a plain ``mkdir`` would give (0777 less the umask)
+    instead of 0700: the folder it makes becomes a run folder others may read."""
+    folder = Path(tempfile.mkdtemp(**kwargs))
+    os.chmod(folder, 0o777 & ~umask())
+    return folder
 
 
 def atomic_write_json(path: str | Path, data) -> None:

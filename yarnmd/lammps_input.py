@@ -150,6 +150,7 @@ def _values(cfg: Config, geometry: YarnGeometry, beads: BeadModel, data_file: st
         "bond_stiffness": f"{beads.bond_stiffness:.10g}",
         "bond_damping": f"{beads.bond_damping:.10g}",
         "neighbor_skin": f"{beads.neighbor_skin:.10g}",
+        "ghost_cutoff": f"{beads.ghost_cutoff:.10g}",
         "timestep": f"{beads.timestep:.10g}",
         "bottom_end_ids": _id_list(geometry.bottom_ends),
         "top_end_ids": _id_list(geometry.top_ends),

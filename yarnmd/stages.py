@@ -480,7 +480,7 @@ class ForceSeparation(Stage):
                "median_slip_speed": float(np.median(speed)), "creep_speed": creep,
                "sliding_fraction": float(np.mean(speed > p.sliding_factor * creep)),
                "broken_bonds": sim.broken_bonds(), "kinetic_energy": sim.engine.thermo("ke"),
-               "neighbor_builds": sim.engine.chunk_neighbor_builds}
+               "neighbor_builds": sim.engine.chunk_neighbor_builds, "longest_bond": sim.longest_bond()}
         self.history.append(row)
         ln_t = math.log(t / t0)
         if self.phase == "settle":

@@ -1,0 +1,135 @@
+"""``yarnmd run --np N``: the run on N MPI ranks, through the mpich wheel's ``mpiexec``.
+
+The launching ``yarnmd run`` holds the folder lock and starts ``mpiexec`` in a session of its
+own, each rank running the same driver (``python -m yarnmd.cli run DIR``). The lock's
+descriptor is handed down to mpiexec and the ranks, so the lock is held while any of them
+lives; each rank watches the launcher and dies with it, also when it was killed with SIGKILL
+(:func:`die_with_launcher`). SIGTERM and SIGINT on the launcher stop the ranks first, and the
+launcher then exits as a process killed by that signal would (143, 130).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from .run_folder import RESULT_FILE, FolderLock, RunFolderError, read_json_object
+
+#: Set in the ranks' environment to the run folder whose lock the launcher holds.
+LOCK_HELD = "YARNMD_LOCK_HELD"
+#: "pid start-time" of the yarnmd run that launched mpiexec, for the ranks to watch.
+LAUNCHER = "YARNMD_LAUNCHER"
+#: "1" in the ranks' environment: the launcher's stderr is a terminal (a progress bar), "lines":
+#: it is not (progress lines); unset: quiet.
+PROGRESS = "YARNMD_PROGRESS"
+#: How often (s) a rank looks whether its launching yarnmd run still lives.
+WATCH_INTERVAL = 0.5
+
+
+class Stopped(RunFolderError):
+    """The launcher got SIGTERM or SIGINT; its ranks were stopped. ``signal`` is the signal."""
+
+    def __init__(self, message: str, signum: int):
+        super().__init__(message)
+        self.signal = signum
+        self.exit_status = 128 + signum
+
+
+def process_start(pid: int) -> str | None:
+    """The start time of process ``pid`` (field 22 of /proc/PID/stat), None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def die_with_launcher(launcher: str) -> None:
+    """Kill this process (SIGKILL) as soon as the process ``launcher`` names has ended, also
+    when it was killed with SIGKILL and could not stop its ranks: a daemon thread looks every
+    WATCH_INTERVAL s (LAMMPS calls release the GIL). Does nothing without /proc or a launcher."""
+    try:
+        pid, start = launcher.split()
+        pid = int(pid)
+    except ValueError:
+        return
+    if start == "None":  # the launcher found no /proc: nothing to watch with
+        return
+    if process_start(pid) != start:
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    def watch():
+        while process_start(pid) == start:
+            time.sleep(WATCH_INTERVAL)
+        os.kill(os.getpid(), signal.SIGKILL)  # the launcher is gone: so is this rank
+
+    threading.Thread(target=watch, name="yarnmd-launcher-watch", daemon=True).start()
+
+
+def run_mpi(directory: Path, quiet: bool, ranks: int, lock: FolderLock) -> dict:
+    """Run the folder ``directory`` on ``ranks`` MPI ranks (see the module docstring) and
+    return its result.json; RunFolderError with the ranks' own message if they fail, Stopped
+    if a signal stopped them."""
+    from .engine import child_environment, mpiexec_executable
+
+    env = child_environment()
+    env[LOCK_HELD] = str(directory)
+    env[LAUNCHER] = f"{os.getpid()} {process_start(os.getpid())}"
+    terminal = sys.stderr.isatty()
+    if not quiet:
+        env[PROGRESS] = "1" if terminal else "lines"
+    cmd = [mpiexec_executable(), "-np", str(ranks), sys.executable, "-m", "yarnmd.cli", "run", str(directory),
+           "--np", "1"] + (["--quiet"] if quiet else [])
+    # rank 0's progress goes through a pipe read line by line, so it reaches a pipe or a file at once;
+    # the ranks' own error lines are folded into one message below
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=None if terminal and not quiet
+                            else subprocess.PIPE, text=True, start_new_session=True, pass_fds=(lock.fh.fileno(),))
+
+    def stop(signum, frame):
+        raise Stopped(f"run on {ranks} MPI ranks: stopped by {signal.Signals(signum).name}; its ranks were stopped "
+                      f"too; resume it with yarnmd run {str(directory)!r}", signum)
+
+    main_thread = threading.current_thread() is threading.main_thread()  # signal handlers live there only
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGINT)} if main_thread else {}
+    said = []
+    try:
+        if proc.stderr is not None:
+            for line in proc.stderr:
+                if line.startswith("yarnmd: "):
+                    said.append(line.rstrip("\n"))
+                elif not quiet:  # rank 0's progress lines
+                    sys.stderr.write(line)
+                    sys.stderr.flush()
+        proc.wait()
+    except Stopped:
+        stop_group(proc)
+        raise
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    result_file = directory / RESULT_FILE
+    result = read_json_object(result_file) if result_file.exists() else {}
+    if proc.returncode != 0 or result.get("status") != "done":
+        cause = (said[-1].removeprefix("yarnmd: ") if said else None) or result.get("error") \
+            or f"exit status {proc.returncode}"
+        raise RunFolderError(f"run on {ranks} MPI ranks failed: {cause}")
+    return result
+
+
+def stop_group(proc) -> None:
+    """Stop mpiexec's session: SIGTERM, then SIGKILL after 10 s (the ranks also die with their launcher)."""
+    for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 10.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue

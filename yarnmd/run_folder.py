@@ -1,0 +1,207 @@
+"""A run folder on disk: its lock, its run state (state.json) and the stage files it holds.
+
+A run folder is a build folder (``yarnmd build``) in which ``yarnmd run`` writes, for each
+stage it finishes, the files of :func:`stage_files`, and marks the stage done in
+``state.json``. The run state records, besides what each stage measured:
+
+- ``config_hash``: the hash of the config the stages ran with, so that a run of a folder
+  whose ``config.toml`` was edited afterwards is refused instead of writing the new config
+  into ``result.json`` over the old stages;
+- ``checksums``: the sha256 of each stage file when yarnmd wrote it, checked before a
+  resumed run reads them (LAMMPS ends in a segmentation fault on a damaged restart file).
+
+Only MPI rank 0 writes (:func:`is_root`).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import shutil
+from pathlib import Path
+
+from .build import RUN_LOCK
+from .errors import YarnmdError, os_error_text
+from .files import atomic_write_json
+
+STATE_FILE = "state.json"
+RESULT_FILE = "result.json"
+LOCK_FILE = RUN_LOCK
+
+
+def is_root() -> bool:
+    """True on MPI rank 0 (or without MPI): only rank 0 writes files."""
+    for name in ("PMI_RANK", "OMPI_COMM_WORLD_RANK"):
+        if name in os.environ:
+            return os.environ[name] == "0"
+    return True
+
+
+class RunFolderError(YarnmdError):
+    """The folder is not a build, is in use by another yarnmd run, or holds files that do not
+    match its run state."""
+
+
+class FolderLock:
+    """An exclusive lock on a run folder, held for the life of the run (fcntl.flock)."""
+
+    def __init__(self, directory: Path):
+        self.path = Path(directory) / LOCK_FILE
+        self.fh = None
+
+    def __enter__(self):
+        try:
+            self.fh = open(self.path, "a+")
+        except OSError as exc:
+            raise RunFolderError(f"run: cannot lock the run folder: {os_error_text(exc)} (a run writes into its "
+                                 "folder: it must be writable)") from None
+        try:
+            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.fh.seek(0)
+            holder = self.fh.read().strip() or "another process"
+            self.fh.close()
+            raise RunFolderError(f"run: {str(self.path.parent)!r} is in use by {holder}; "
+                                 "wait for it to finish or stop it first") from None
+        self.fh.seek(0)
+        self.fh.truncate()
+        self.fh.write(f"yarnmd run, pid {os.getpid()}\n")
+        self.fh.flush()
+        return self
+
+    def __exit__(self, *exc):
+        self.fh.close()
+
+
+def read_json_object(path: Path) -> dict:
+    """The JSON object in ``path`` (state.json, result.json); RunFolderError naming it otherwise."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise RunFolderError(f"run: {str(path)!r} is not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise RunFolderError(f"run: {str(path)!r} is JSON but not an object ({type(data).__name__})")
+    return data
+
+
+def stage_files(stage: str) -> tuple[str, ...]:
+    """The files a finished ``stage`` leaves in its run folder (its trajectory aside)."""
+    return (f"{stage}.restart", f"history_{stage}.csv", f"{stage}_end.lammpstrj", f"{stage}_end_bonds.dump")
+
+
+def sha256(path: Path) -> str:
+    """The sha256 of the file ``path``, as 64 hex digits."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def stage_checksums(directory: Path, stage: str) -> dict[str, str]:
+    """{file name: sha256} of the files of ``stage`` (:func:`stage_files`, or their ``.gz``
+    copies) that ``directory`` holds."""
+    found = {}
+    for name in stage_files(stage):
+        for candidate in (name, name + ".gz"):
+            if (directory / candidate).is_file():
+                found[candidate] = sha256(directory / candidate)
+    return found
+
+
+class RunState:
+    """Which stages are done, what they measured, the config hash and the checksums of their
+    files; kept in state.json (see the module docstring)."""
+
+    def __init__(self, directory: Path, write: bool):
+        self.directory = Path(directory)
+        self.path = self.directory / STATE_FILE
+        self.write = write
+        if self.path.exists():
+            self.data = read_json_object(self.path)
+            if not isinstance(self.data.get("stages"), dict) or not isinstance(self.data.get("order"), list):
+                raise RunFolderError(f"run: {str(self.path)!r} has no stages and order as yarnmd writes them; "
+                                     "remove it to run every stage again")
+        else:
+            self.data = {"stages": {}, "order": []}
+
+    def done(self, stage: str) -> bool:
+        return stage in self.data["stages"]
+
+    def mark_done(self, stage: str, results: dict) -> None:
+        """Record ``stage`` as done with its ``results`` and the checksums of its files."""
+        self.data["stages"][stage] = results
+        self.data["order"].append(stage)
+        if self.write:
+            self.data.setdefault("checksums", {})[stage] = stage_checksums(self.directory, stage)
+        self.save()
+
+    def last_done(self) -> str | None:
+        return self.data["order"][-1] if self.data["order"] else None
+
+    def save(self):
+        if self.write:
+            atomic_write_json(self.path, self.data)
+
+    def check_config(self, config_hash: str) -> None:
+        """Refuse (RunFolderError) stages run with another config than ``config_hash``, the one
+        config.toml now gives; a state without a recorded hash takes result.json's, else this one."""
+        recorded = self.data.get("config_hash")
+        if recorded is None and self.data["order"] and (self.directory / RESULT_FILE).is_file():
+            try:
+                recorded = read_json_object(self.directory / RESULT_FILE).get("config_hash")
+            except RunFolderError:
+                recorded = None
+        if recorded is not None and recorded != config_hash:
+            raise RunFolderError(
+                f"run: {str(self.directory / 'config.toml')!r} was edited after the stages "
+                f"{', '.join(self.data['order'])} ran (config hash {config_hash}, theirs {recorded}); "
+                "restore it, or build a new folder for the new config (nothing written)")
+        self.data["config_hash"] = config_hash
+
+    def check_files(self) -> None:
+        """Refuse (RunFolderError) a stage file that is missing or differs from its recorded
+        sha256, naming it, before LAMMPS or a later stage reads it."""
+        for stage in self.data["order"]:
+            for name, expected in (self.data.get("checksums") or {}).get(stage, {}).items():
+                path = self.directory / name
+                if not path.is_file():
+                    raise RunFolderError(f"run: {str(path)!r} is missing; stage {stage} wrote it (state.json); "
+                                         "restore it, or rebuild the folder with yarnmd build --force")
+                if sha256(path) != expected:
+                    raise RunFolderError(f"run: {str(path)!r} is damaged: its sha256 differs from the one stage "
+                                         f"{stage} recorded when it wrote it (state.json); restore it, or rebuild "
+                                         "the folder with yarnmd build --force")
+
+
+def copy_stages(source: Path, folder: Path, stages: tuple[str, ...]) -> None:
+    """Seed run folder ``folder`` with the first finished ``stages`` of run folder ``source``.
+
+    Copies those stages' files and their part of state.json (with their checksums), so
+    ``yarnmd run`` in ``folder`` resumes after them; a later stage (one whose config differs,
+    a loading rate) then starts from exactly the yarn ``source`` had, and ``folder`` records
+    its own config hash at its first run. ``folder`` must have no state.json yet;
+    RunFolderError if it has one, or if ``source`` has not finished ``stages``, in that order,
+    first.
+    """
+    source, folder = Path(source), Path(folder)
+    if (folder / STATE_FILE).exists():
+        raise RunFolderError(f"copy: {str(folder)!r} has a state.json already; nothing copied")
+    state = RunState(source, write=False)
+    state.check_files()
+    data = state.data
+    if data["order"][:len(stages)] != list(stages):
+        raise RunFolderError(f"copy: {str(source)!r} has not finished {', '.join(stages)} first "
+                             f"(its stages: {', '.join(data['order']) or 'none'}); nothing copied")
+    for stage in stages:
+        for name in stage_files(stage):
+            for candidate in (name, name + ".gz"):
+                if (source / candidate).exists():
+                    shutil.copy2(source / candidate, folder / candidate)
+    copied = {key: value for key, value in data.items() if key != "config_hash"}
+    copied.update({"stages": {s: data["stages"][s] for s in stages}, "order": list(stages)})
+    if "checksums" in data:
+        copied["checksums"] = {s: data["checksums"][s] for s in stages if s in data["checksums"]}
+    atomic_write_json(folder / STATE_FILE, copied)
