@@ -241,3 +241,50 @@ def test_the_next_build_removes_what_a_killed_build_left_and_keeps_a_live_one(in
         live.kill()
         live.wait()
     assert (in_tmp / "out" / CONFIG_FILE).exists() and not (in_tmp / "out" / ".building.lock").exists()
+
+
+def _ghost_cutoff(settings: str) -> float:
+    """The ghost cutoff (m) a settings script gives on several MPI ranks: comm_modify's
+    cutoff, or else LAMMPS's own, the contact cutoff d plus the neighbour skin."""
+    words = next(line.split() for line in settings.splitlines() if line.startswith("comm_modify"))
+    return float(words[words.index("cutoff") + 1]) if "cutoff" in words else None
+
+
+def test_the_ghost_cutoff_holds_the_longest_bond_a_run_can_reach(in_tmp):
+    """Issue 24, point 1: on two ranks a bond of a fibre sliding out in the fast probe stretched
+    to 2.54 l (N = 20, mu_m = 1, 3.02 turns, mean strain 54 %) and left the ghost region,
+    1.1 mm = d + skin; a pulled fibre may reach the strain prestrain max_tension_ratio = 100 %."""
+    for overrides in ([], ["protocol.max_tension_ratio=3000"], ["yarn.bead_spacing=2.5e-4"]):
+        cfg = load_config(overrides=SMALL + overrides)
+        b = build(cfg, "out", force=True)
+        cutoff = _ghost_cutoff((b.directory / SETTINGS_FILE).read_text())
+        y, p = cfg.yarn, cfg.protocol
+        skin = cfg.numerics.neighbor_skin * y.fibre_diameter
+        assert cutoff is not None, "no comm_modify cutoff: the ghost cutoff is d + skin"
+        # the measured bond at 54 % mean strain, and three times the largest mean strain
+        assert cutoff >= 2.54 * y.bead_spacing + skin
+        assert cutoff >= y.bead_spacing * (1 + 3 * p.prestrain * p.max_tension_ratio) + skin
+        assert cutoff >= y.fibre_diameter + skin  # never below LAMMPS's own
+    assert _ghost_cutoff((build(load_config(overrides=SMALL), "d", force=True).directory
+                          / SETTINGS_FILE).read_text()) == pytest.approx(2.1e-3)
+
+
+def test_build_under_a_file_says_the_file_is_no_folder(in_tmp, capsys):
+    (in_tmp / "afile").write_text("x")
+    assert main(["build", "-o", "afile/x", *[a for o in SMALL for a in ("--set", o)]]) == 2
+    err = capsys.readouterr().err
+    assert err == "yarnmd: build: cannot make 'afile/x': 'afile' is a file, not a folder; choose another -o DIR\n"
+    assert (in_tmp / "afile").read_text() == "x" and not [p for p in in_tmp.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.parametrize("umask, file_mode, folder_mode", [(0o022, 0o644, 0o755), (0o027, 0o640, 0o750)])
+def test_built_files_and_folders_follow_the_umask(in_tmp, umask, file_mode, folder_mode):
+    """Issue 24, point 5: mkstemp and mkdtemp made every file 0600 and the folder 0700."""
+    old = os.umask(umask)
+    try:
+        b = build(load_config(overrides=SMALL), "out")
+    finally:
+        os.umask(old)
+    assert b.directory.stat().st_mode & 0o777 == folder_mode
+    assert {p.name: p.stat().st_mode & 0o777 for p in b.directory.iterdir()} == \
+        {p.name: file_mode for p in b.directory.iterdir()}

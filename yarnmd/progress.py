@@ -32,11 +32,12 @@ def _duration(seconds: float) -> str:
 
 class Progress:
     """The progress of one stage at a time: ``mode`` is "bar" (a terminal), "lines" or None
-    (quiet, or not rank 0). ``interval``: seconds between lines in "lines" mode."""
+    (quiet, or not rank 0). ``interval``: seconds between lines in "lines" mode
+    (default LINE_INTERVAL)."""
 
-    def __init__(self, mode: str | None, interval: float = LINE_INTERVAL, stream=None):
+    def __init__(self, mode: str | None, interval: float | None = None, stream=None):
         self.mode = mode
-        self.interval = interval
+        self.interval = LINE_INTERVAL if interval is None else interval
         self.stream = stream or sys.stderr
         self.bar = None
         self.stage = None
