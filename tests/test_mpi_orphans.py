@@ -13,7 +13,7 @@ import pytest
 from yarnmd.build import build
 from yarnmd.config import load_config
 from yarnmd.errors import YarnmdError
-from yarnmd.simulation import FolderLock
+from yarnmd.run_folder import FolderLock
 
 pytestmark = pytest.mark.lammps
 
@@ -37,7 +37,7 @@ def processes_on(folder: Path, besides: int) -> list[int]:
     return found
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT])
 def test_ranks_die_with_their_run_and_hold_the_lock_until_then(tmp_path, sig):
     b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "mpi")
     folder = b.directory.absolute()
@@ -70,6 +70,7 @@ def test_ranks_die_with_their_run_and_hold_the_lock_until_then(tmp_path, sig):
             break
     assert not free_while_alive, "the lock was free while ranks were running"
     assert processes_on(folder, besides=parent.pid) == [], "ranks outlived their run"
-    if sig == signal.SIGTERM:
+    if sig != signal.SIGKILL:  # exits as a process that the signal ended would: 143, 130 (issue 24)
         err = parent.stderr.read()
-        assert err.count("\n") == 1 and "stopped by SIGTERM; its ranks were stopped too; resume it" in err, err
+        assert err.count("\n") == 1 and f"stopped by {sig.name}; its ranks were stopped too; resume it" in err, err
+        assert parent.returncode == 128 + sig

@@ -234,3 +234,39 @@ def test_a_missing_lammps_style_fails_in_one_line_naming_stage_and_cause(tmp_pat
     assert "\n" not in message
     assert message.startswith("stage stretch: LAMMPS: ERROR: Unrecognized fix style 'nve/nowhere'")
     assert json.loads((b.directory / RESULT_FILE).read_text())["failed_stage"] == "stretch"
+
+
+def test_a_piped_run_on_two_ranks_prints_a_line_per_stage_as_it_goes_from_rank_0_alone(tmp_path):
+    """Issue 24, point 7: with stderr piped or redirected, a run printed nothing until it ended."""
+    b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "piped")
+    proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--np", "2"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines, finished_when_stretch_said_done = [], None
+    for line in proc.stderr:
+        lines.append(line.rstrip("\n"))
+        if line.startswith("yarnmd run: stretch: done"):
+            finished_when_stretch_said_done = (b.directory / RESULT_FILE).exists()
+    assert proc.wait(timeout=600) == 0, lines
+    assert finished_when_stretch_said_done is False  # the line came while the run went on
+    assert all(line.startswith("yarnmd run: ") for line in lines), lines
+    for stage in ("stretch", "twist", "separate"):  # once each: rank 1 says nothing
+        assert sum(line.startswith(f"yarnmd run: {stage}: started, about ") for line in lines) == 1, lines
+        assert sum(line.startswith(f"yarnmd run: {stage}: done, ") for line in lines) == 1, lines
+    assert "on 2 procs" in (b.directory / "log.lammps").read_text()
+
+
+def test_a_piped_run_prints_the_time_tension_steps_and_eta_every_interval(twisted_runs, twisted_dir, tmp_path,
+                                                                           monkeypatch, capsys):
+    monkeypatch.setattr("yarnmd.progress.LINE_INTERVAL", 0.0)  # a line per chunk instead of one a minute
+    folder = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "lines").directory
+    copy_stages(twisted_dir / "frozen", folder, ("stretch", "twist"))
+    capsys.readouterr()
+    run(folder)  # not quiet: capsys's stderr is no terminal
+    lines = capsys.readouterr().err.splitlines()
+    rows = (folder / "history_separate.csv").read_text().splitlines()
+    header, last = rows[0].split(","), rows[-1].split(",")
+    during = [line for line in lines if line.startswith("yarnmd run: separate: ") and " of about " in line]
+    assert len(during) == len(rows) - 1  # one per chunk
+    step, t_over_t0 = last[header.index("step")], float(last[header.index("t_over_t0")])
+    assert f"step {int(step):,}," in during[-1] and f"t/t0 {t_over_t0:.3g}" in during[-1]
+    assert all(" L/c, step " in line and " steps/s" in line and ", ETA " in line for line in during), during[:3]
