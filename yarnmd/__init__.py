@@ -13,6 +13,8 @@ The way from a config to results, one module per step::
     calibration.py   effective friction of the bead chains
     stages.py        stretch, twist, separate (force or displacement)
     simulation.py    yarnmd run: the stage loop; engine.py: the only lammps import
+    run_folder.py    a run folder: its lock, state.json, stage files and their checksums
+    mpi.py, progress.py  yarnmd run --np N; the progress bar or lines
     analysis.py      yarnmd analyze: run folders to T_M against H
     curves.py        tensile testers' force-displacement files
     experiments.py   yarnmd experiment: measured tests, T_M, T_r, T_0, the fits
