@@ -119,7 +119,7 @@ TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e
 @pytest.mark.lammps
 def test_a_folder_made_read_only_mid_run_fails_in_one_line_naming_the_stage(shared_tmp, capsys, monkeypatch):
     import yarnmd.engine
-    from yarnmd.simulation import RunState
+    from yarnmd.run_folder import RunState
 
     b = build(load_config(overrides=TINY), shared_tmp / "mid")
     mark_done, new_lammps = RunState.mark_done, yarnmd.engine.new_lammps

@@ -147,14 +147,17 @@ class RunState:
 
     def check_config(self, config_hash: str) -> None:
         """Refuse (RunFolderError) stages run with another config than ``config_hash``, the one
-        config.toml now gives; a state without a recorded hash takes result.json's, else this one."""
+        config.toml now gives; a state without a recorded hash takes result.json's, else this one.
+        With no stage done yet, a new config only drops the old one's friction calibration."""
         recorded = self.data.get("config_hash")
         if recorded is None and self.data["order"] and (self.directory / RESULT_FILE).is_file():
             try:
                 recorded = read_json_object(self.directory / RESULT_FILE).get("config_hash")
             except RunFolderError:
                 recorded = None
-        if recorded is not None and recorded != config_hash:
+        if recorded is not None and recorded != config_hash and not self.data["order"]:
+            self.data.pop("calibration", None)  # no stage ran with the old config: only its calibration goes
+        elif recorded is not None and recorded != config_hash:
             raise RunFolderError(
                 f"run: {str(self.directory / 'config.toml')!r} was edited after the stages "
                 f"{', '.join(self.data['order'])} ran (config hash {config_hash}, theirs {recorded}); "

@@ -44,8 +44,9 @@ from .geometry import build_geometry
 from .lammps_input import INTEGRATORS
 from .mpi import LAUNCHER, LOCK_HELD, PROGRESS, die_with_launcher, run_mpi
 from .progress import Progress
-from .run_folder import (LOCK_FILE, RESULT_FILE, STATE_FILE, FolderLock, RunFolderError, RunState,  # noqa: F401
-                         copy_stages, is_root, read_json_object, stage_files)
+from .run_folder import RESULT_FILE, FolderLock, RunFolderError, RunState, is_root
+# what validation scripts and benchmarks import from here, from before run_folder.py was split out
+from .run_folder import LOCK_FILE, STATE_FILE, copy_stages, read_json_object, stage_files  # noqa: F401
 from .stages import DisplacementSeparation, ForceSeparation, Stage, StageError, Stretch, Twist
 from .versions import versions
 
