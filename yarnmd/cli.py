@@ -93,7 +93,8 @@ def add_run(sub) -> None:
     p.add_argument("-o", "--output", metavar="DIR", help="build folder when building (default: yarn-<config hash>)")
     p.add_argument("--np", type=int, default=None, metavar="N",
                    help="MPI ranks, through the mpich wheel's mpiexec (default: numerics.mpi_ranks)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress: a bar on a terminal, else a line per stage and about one a minute")
     p.set_defaults(func=run_run)
 
 
