@@ -164,12 +164,16 @@ class RunState:
                 "restore it, or build a new folder for the new config (nothing written)")
         self.data["config_hash"] = config_hash
 
-    def check_files(self) -> None:
-        """Refuse (RunFolderError) a stage file that is missing or differs from its recorded
-        sha256, naming it, before LAMMPS or a later stage reads it."""
+    def check_files(self, required: tuple[str, ...] = ()) -> None:
+        """Refuse (RunFolderError) a stage file that differs from its recorded sha256, or one of
+        ``required`` (the restart LAMMPS reads next) that is missing, naming it, before LAMMPS
+        or a later stage reads it. Files removed or gzipped since (a campaign keeps only what
+        its summaries read) are not required."""
         for stage in self.data["order"]:
             for name, expected in (self.data.get("checksums") or {}).get(stage, {}).items():
                 path = self.directory / name
+                if not path.is_file() and name not in required:
+                    continue
                 if not path.is_file():
                     raise RunFolderError(f"run: {str(path)!r} is missing; stage {stage} wrote it (state.json); "
                                          "restore it, or rebuild the folder with yarnmd build --force")
@@ -193,11 +197,11 @@ def copy_stages(source: Path, folder: Path, stages: tuple[str, ...]) -> None:
     if (folder / STATE_FILE).exists():
         raise RunFolderError(f"copy: {str(folder)!r} has a state.json already; nothing copied")
     state = RunState(source, write=False)
-    state.check_files()
     data = state.data
     if data["order"][:len(stages)] != list(stages):
         raise RunFolderError(f"copy: {str(source)!r} has not finished {', '.join(stages)} first "
                              f"(its stages: {', '.join(data['order']) or 'none'}); nothing copied")
+    state.check_files(required=(f"{stages[-1]}.restart",))
     for stage in stages:
         for name in stage_files(stage):
             for candidate in (name, name + ".gz"):

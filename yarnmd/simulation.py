@@ -103,7 +103,8 @@ class Simulation:
         nothing written, if config.toml was edited since the stages ran or a file is damaged)."""
         state = RunState(self.directory, write=is_root())
         state.check_config(config_hash(self.config))
-        state.check_files()
+        to_run = [stage.name for stage in self.stages() if not state.done(stage.name)]
+        state.check_files(required=(f"{state.last_done()}.restart",) if to_run and state.last_done() else ())
         return state
 
     def run(self) -> dict:
