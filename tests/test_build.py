@@ -288,3 +288,23 @@ def test_built_files_and_folders_follow_the_umask(in_tmp, umask, file_mode, fold
     assert b.directory.stat().st_mode & 0o777 == folder_mode
     assert {p.name: p.stat().st_mode & 0o777 for p in b.directory.iterdir()} == \
         {p.name: file_mode for p in b.directory.iterdir()}
+
+
+def test_run_prints_no_claim_that_the_committed_data_do_not_support(in_tmp, capsys, monkeypatch):
+    """Issue 23, point 6: each run whose ln(T_M/T_0) exceeded 1.15 times eq. 2's told its user
+    that "their contact forces add up like a pressure", which no committed number shows. The
+    result printed is a committed fig. 2(c) run (N = 40, mu_m = 0.2, 3.38 turns: ln(T_M/T_0)
+    is 224 % of eq. 2's); the simulation is not what this test is about."""
+    import json
+
+    from yarnmd.files import read_text, run_file
+
+    root = Path(__file__).resolve().parent.parent / "validation" / "fig2c" / "runs" / "points"
+    result = json.loads(read_text(run_file(root / "n_fibres=40_friction=0.2_twist_turns=3.38_1f1ea098", "result.json")))
+    b = build(load_config(overrides=SMALL), "r")
+    monkeypatch.setattr("yarnmd.simulation.run", lambda directory, quiet, ranks: result)
+    assert main(["run", "r", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert f"{b.directory}/result.json: T_M/T_0 = {result['T_M_over_T0']:.4g} (ln = " in out
+    assert "  (with the twist held, yarnmd's bead yarns amplify more than eq. 2, the more the larger N)\n" in out
+    assert "pressure" not in out and "README" not in out

@@ -155,8 +155,8 @@ def run_run(args) -> int:
             line += f"; the twist at t_M is {r['theta_at_t_M'] / r['theta']:.0%} of the twist after the twist stage"
         print(line)
         if not staple and r["ln_T_M_over_T0"] > 1.15 * math.log(law):
-            print("  (with the twist held, yarnmd's bead yarns amplify more than eq. 2, the more the larger N: "
-                  "why is not settled; docs/results.md, \"Where it disagrees with the paper\")")
+            print("  (with the twist held, yarnmd's bead yarns amplify more than eq. 2; why is not settled: "
+                  "docs/results.md, \"Where it disagrees with the paper\")")
     strain = r.get("fibre_strain_at_t_M")
     if strain is not None and strain > STRETCHED_FIBRES:
         print(f"  note: at t_M the pulled fibre ends are strained by {strain:.0%} (protocol.prestrain = "
