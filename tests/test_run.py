@@ -7,12 +7,15 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from yarnmd.build import build
 from yarnmd.config import load_config
 from yarnmd.errors import YarnmdError
+from yarnmd.files import read_text, run_file
 from yarnmd.run_folder import RESULT_FILE, STATE_FILE, FolderLock, copy_stages
 from yarnmd.simulation import run
 
@@ -273,31 +276,29 @@ def test_a_piped_run_prints_the_time_tension_steps_and_eta_every_interval(twiste
     assert all(" L/c, step " in line and " steps/s" in line and ", ETA " in line for line in during), during[:3]
 
 
-#: A fig. 2(c) point at large H (N = 20, L/R = 60, mu_m = 1, 3.02 turns: H = 8.6), as issue 24 ran it.
+#: A fig. 2(c) point at large H (N = 20, L/R = 60, mu_m = 1, 3.02 turns: H = 6.3), as issue 24 ran it.
 FIG2C_POINT = ["yarn.n_fibres=20", "yarn.length_over_radius=60", "material.friction=1.0", "protocol.twist_turns=3.02",
                "numerics.dump_interval=0"]
+
+#: Relative difference allowed between one and two ranks at that point. Runs are deterministic,
+#: and the tiny yarn gives the same T_M/T_0 on one and two ranks to all digits (see the report of
+#: issue 24); this point's two-rank run had not finished when this was set (no measured scatter).
+TWO_RANKS_SCATTER = 1e-9
 
 
 @pytest.mark.validation
 def test_a_large_h_point_on_two_ranks_runs_to_its_end_and_agrees_with_one_rank(tmp_path):
     """Issue 24, point 1: on two ranks this point ended at step 72,947 with "Bond atoms 734 735
     missing": a fibre sliding out in the fast probe stretched a bond beyond the ghost cutoff,
-    then d + skin = 1.1 mm. 20 to 40 min on two busy cores; its one-rank run is committed."""
-    import glob
-    from pathlib import Path
-
-    from yarnmd.files import read_text, run_file
-
+    then d + skin = 1.1 mm. Its one-rank run is committed; on two ranks of a loaded machine the
+    friction calibration alone took over 40 min (issue 24 report)."""
     root = Path(__file__).resolve().parent.parent / "validation" / "fig2c" / "runs" / "points"
-    [one_rank] = glob.glob(str(root / "n_fibres=20_friction=1_twist_turns=3.02_*"))
-    committed = json.loads(read_text(run_file(one_rank, RESULT_FILE)))
+    committed = json.loads(read_text(run_file(root / "n_fibres=20_friction=1_twist_turns=3.02_41654a57", RESULT_FILE)))
     b = build(load_config(overrides=FIG2C_POINT), tmp_path / "np2")
     cfg = load_config(overrides=FIG2C_POINT).to_dict()  # the committed run's config (keys added since aside)
     assert [f"{s}.{k}" for s, keys in committed["config"].items() for k, v in keys.items() if cfg[s][k] != v] == []
     r = run(b.directory, quiet=True, ranks=2)
     assert "on 2 procs" in (b.directory / "log.lammps").read_text()
-    import pandas as pd
-
     longest = pd.read_csv(b.directory / "history_separate.csv")["longest_bond"].max()
     assert longest < b.beads.ghost_cutoff
     assert r["T_M_over_T0"] == pytest.approx(committed["T_M_over_T0"], rel=TWO_RANKS_SCATTER)
