@@ -280,9 +280,10 @@ def test_a_piped_run_prints_the_time_tension_steps_and_eta_every_interval(twiste
 FIG2C_POINT = ["yarn.n_fibres=20", "yarn.length_over_radius=60", "material.friction=1.0", "protocol.twist_turns=3.02",
                "numerics.dump_interval=0"]
 
-#: Relative difference allowed between one and two ranks at that point. Runs are deterministic,
-#: and the tiny yarn gives the same T_M/T_0 on one and two ranks to all digits (see the report of
-#: issue 24); this point's two-rank run had not finished when this was set (no measured scatter).
+#: Relative difference allowed between one and two ranks at that point. Runs are deterministic:
+#: with the ghost cutoff of issue 24 the tiny yarn (TINY, 1 turn) gives T_M/T_0 = 2.716983848565021
+#: on one and on two ranks, and theta the same to 1e-14; this point's two-rank run had not
+#: finished when this was set (a loaded machine), so its scatter is not measured.
 TWO_RANKS_SCATTER = 1e-9
 
 
