@@ -35,12 +35,13 @@ def contact_pairs(positions: np.ndarray, fibre: np.ndarray, fibre_diameter: floa
 
     positions (M, 3) in m, fibre (M,) the fibre of each bead; overlap = d - |x_i - x_j| > 0, m.
     """
-    from MDAnalysis.lib.distances import capped_distance
+    from MDAnalysis.lib.distances import self_capped_distance
 
-    pairs, distances = capped_distance(positions.astype(np.float64), positions.astype(np.float64),
-                                       max_cutoff=fibre_diameter, return_distances=True)
-    i, j = pairs[:, 0], pairs[:, 1]
-    keep = (i < j) & (fibre[i] != fibre[j]) & (distances < fibre_diameter)
+    # a k-d tree: MDAnalysis's grid search, with no box, took over 30 min on a 67,000-bead frame
+    pairs, distances = self_capped_distance(positions.astype(np.float64), max_cutoff=fibre_diameter,
+                                            method="pkdtree")
+    i, j = np.minimum(pairs[:, 0], pairs[:, 1]), np.maximum(pairs[:, 0], pairs[:, 1])
+    keep = (fibre[i] != fibre[j]) & (distances < fibre_diameter)
     return i[keep], j[keep], fibre_diameter - distances[keep]
 
 

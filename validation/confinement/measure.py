@@ -71,8 +71,12 @@ def main(names=NAMES) -> None:
     rows = []
     for name in names:
         folder = POINTS / name
-        print(f"{name} ...", file=sys.stderr)
+        print(f"{name} ...", file=sys.stderr, flush=True)
         rows += measure_point(folder)
+        write(rows)  # after each point, so a stop keeps what was measured
+
+
+def write(rows: list[dict]) -> None:
     df = pd.DataFrame(rows)
     df.to_csv(HERE / "layers.csv", index=False, float_format="%.6g")
     with open(HERE / "table.md", "w") as out:
