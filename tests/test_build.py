@@ -306,5 +306,5 @@ def test_run_prints_no_claim_that_the_committed_data_do_not_support(in_tmp, caps
     assert main(["run", "r", "--quiet"]) == 0
     out = capsys.readouterr().out
     assert f"{b.directory}/result.json: T_M/T_0 = {result['T_M_over_T0']:.4g} (ln = " in out
-    assert "  (with the twist held, yarnmd's bead yarns amplify more than eq. 2, the more the larger N)\n" in out
+    assert "  (with the twist held, yarnmd's bead yarns amplify more than eq. 2; why is not settled: docs/results.md, \"Where it disagrees with the paper\")\n" in out
     assert "pressure" not in out and "README" not in out

@@ -212,7 +212,7 @@ def test_a_damaged_stage_file_is_refused_naming_it_before_lammps_reads_it(finish
 @pytest.mark.lammps
 def test_a_missing_restart_is_refused_naming_it_and_removed_end_frames_are_not(finished, tmp_path, capsys):
     folder = _seeded(finished, tmp_path / "missing", ("stretch", "twist"))
-    (folder / "stretch_end.lammpstrj").unlink()  # not read again: a campaign may drop it
+    (folder / "stretch_end.lammpstrj.gz").unlink()  # gzipped by default; not read again: a campaign may drop it
     (folder / "twist.restart").unlink()  # read by the separation
     assert main(["run", str(folder), "--quiet"]) == 1
     assert capsys.readouterr().err == (f"yarnmd: run: {str(folder / 'twist.restart')!r} is missing; stage twist "

@@ -88,7 +88,8 @@ def read_json_object(path: Path) -> dict:
 
 def stage_files(stage: str) -> tuple[str, ...]:
     """The files a finished ``stage`` leaves in its run folder (its trajectory aside)."""
-    return (f"{stage}.restart", f"history_{stage}.csv", f"{stage}_end.lammpstrj", f"{stage}_end_bonds.dump")
+    ends = (f"{stage}_end.lammpstrj", f"{stage}_end_bonds.dump")  # plain, or gzipped (numerics.compress_dumps)
+    return (f"{stage}.restart", f"history_{stage}.csv", *ends, *(name + ".gz" for name in ends))
 
 
 def sha256(path: Path) -> str:

@@ -41,7 +41,7 @@ from .engine import Engine, EngineError
 from .errors import YarnmdError, os_error_text
 from .files import atomic_write_json, atomic_write_text
 from .geometry import build_geometry
-from .lammps_input import INTEGRATORS
+from .lammps_input import INTEGRATORS, dump_file, dump_style, partial_dump_file
 from .mpi import LAUNCHER, LOCK_HELD, PROGRESS, die_with_launcher, run_mpi
 from .progress import Progress
 from .run_folder import RESULT_FILE, FolderLock, RunFolderError, RunState, is_root
@@ -190,7 +190,7 @@ class Simulation:
         results["wall_time_s"] = time.perf_counter() - wall
         if dumping:
             self.engine.command(f"undump traj_{stage.name}")
-        write_end_frame(self.engine, stage.name)
+        write_end_frame(self.engine, self.config, stage.name)
         self.engine.command(f"write_restart {self.engine.quoted(stage.name + '.restart')}")
         self.state.mark_done(stage.name, results)
         progress.close(results.get("steps"))
@@ -219,8 +219,9 @@ def start_dump(sim: Simulation, stage: Stage) -> bool:
     if interval <= 0:
         return False
     every = max(1, round(interval * sim.beads.transit_time / sim.beads.timestep))
-    sim.engine.command(f"dump traj_{stage.name} all custom {every} "
-                       f"{sim.engine.quoted(stage.name + '.lammpstrj')} id mol type xu yu zu fx fy fz\n"
+    trajectory = dump_file(sim.config, stage.name + ".lammpstrj")
+    sim.engine.command(f"dump traj_{stage.name} all {dump_style(sim.config, 'custom')} {every} "
+                       f"{sim.engine.quoted(trajectory)} id mol type xu yu zu fx fy fz\n"
                        f"dump_modify traj_{stage.name} sort id format float %.12g")
     return True
 
@@ -246,18 +247,19 @@ def progress_mode(quiet: bool) -> str | None:
     return "bar" if sys.stderr.isatty() else "lines"
 
 
-def write_end_frame(engine: Engine, stage: str) -> None:
+def write_end_frame(engine: Engine, cfg: Config, stage: str) -> None:
     """The stage's end frame (``<stage>_end.lammpstrj``: positions and forces) and its bond
-    tensions (``<stage>_end_bonds.dump``), each written whole or not at all."""
-    end_dump = engine.directory / f"{stage}_end.lammpstrj"
-    partial = end_dump.with_name(f".{end_dump.name}.partial")
-    engine.command(f"write_dump all custom {engine.quoted(partial)} id mol type xu yu zu fx fy fz "
-                   "modify sort id format float %.12g")
+    tensions (``<stage>_end_bonds.dump``), gzipped unless numerics.compress_dumps is false,
+    each written whole or not at all."""
+    end_dump = engine.directory / dump_file(cfg, f"{stage}_end.lammpstrj")
+    partial = end_dump.with_name(partial_dump_file(end_dump.name))
+    engine.command(f"write_dump all {dump_style(cfg, 'custom')} {engine.quoted(partial)} id mol type xu yu zu "
+                   "fx fy fz modify sort id format float %.12g")
     # bond tensions (bond/local force is minus the tension) for the tension profiles
-    bonds_dump = engine.directory / f"{stage}_end_bonds.dump"
-    bonds_partial = bonds_dump.with_name(f".{bonds_dump.name}.partial")
+    bonds_dump = engine.directory / dump_file(cfg, f"{stage}_end_bonds.dump")
+    bonds_partial = bonds_dump.with_name(partial_dump_file(bonds_dump.name))
     engine.command(f"""
-        write_dump all local {engine.quoted(bonds_partial)} index c_bond_atoms[1] c_bond_atoms[2] c_bond_force[1] c_bond_force[2] modify format float %.12g
+        write_dump all {dump_style(cfg, 'local')} {engine.quoted(bonds_partial)} index c_bond_atoms[1] c_bond_atoms[2] c_bond_force[1] c_bond_force[2] modify format float %.12g
     """)
     if engine.is_root:
         os.replace(partial, end_dump)  # a kill never leaves a truncated final frame
