@@ -32,6 +32,7 @@ markdown_extensions:
 extra:
   api_modules:
     config: the configuration (TOML, validated, SI units)
+    ranges: the range of every numeric config key, with its reason
     geometry: fibre packing, brushes or staple lanes, bead chains (numpy only)
     beads: bead mass, bond stiffness, t_0, timestep
     lammps_data: the LAMMPS data file
@@ -39,15 +40,25 @@ extra:
     build: yarnmd build
     model: the paper's analytic model (eq. 2, 5, 6b, 7b, H_c, R_opt)
     measure: twist, radius, gamma, H from bead positions
-    calibration: the bead-chain friction calibration
+    calibration: the bead-chain friction calibration (on a chain, in a groove, in a cage)
+    confinement: contact loads from a frame's overlaps against a fibre's own t r / p^2
     stages: stretch, twist, separate
     twist_hold: how the pulled ends hold the twist
     simulation: yarnmd run, the stage loop
+    run_folder: the run folder: lock, state, stage files and their checksums
+    mpi: the MPI launcher
+    progress: progress bars and lines
     engine: the only module that imports lammps
     analysis: yarnmd analyze
+    run_output: readers of a run folder's files, checked
+    fits: least-squares lines, through the origin and with an intercept
+    campaign: a campaign's analysed runs cached, grouped into series, fitted and paired
     tension: tension profiles along the fibres, eq. 5
     curves: tensile testers' force-displacement files
     experiments: yarnmd experiment
+    manifest: the experiment manifest
+    peaks: the peak of a force curve
+    testers: tensile testers' export files
     plots: all matplotlib
     report: the one-page Markdown reports
     sizes: beads, memory and run-time estimates

@@ -19,10 +19,11 @@ PACKAGE = Path(__file__).resolve().parents[1] / "yarnmd"
 #: arrows in UPWARD. A new module goes on a floor here.
 LAYERS = {
     0: ["errors", "files", "versions"],
-    1: ["config", "model", "fits"],
-    2: ["geometry", "beads", "measure", "tension", "curves", "sizes", "twist_hold", "run_output"],
-    3: ["analysis", "experiments", "lammps_data", "lammps_input", "engine", "plots"],
-    4: ["report", "build", "calibration", "stages"],
+    1: ["config", "ranges", "model", "fits"],
+    2: ["geometry", "beads", "measure", "tension", "curves", "sizes", "twist_hold", "run_output", "manifest",
+        "peaks", "testers"],
+    3: ["analysis", "experiments", "lammps_data", "lammps_input", "engine", "plots", "confinement"],
+    4: ["report", "build", "calibration", "stages", "run_folder", "mpi", "progress", "campaign"],
     5: ["simulation"],
     6: ["sweep"],
     7: ["cli", "__init__"],
