@@ -33,7 +33,7 @@ from pathlib import Path
 def driver_once(run_dir: Path, chunks: int, record: Path | None = None) -> dict:
     from yarnmd.engine import Engine
     from yarnmd.simulation import Simulation
-    from yarnmd.stages import ForceSeparation
+    from yarnmd.separation import ForceSeparation
 
     sim = Simulation(run_dir, quiet=True)
     sim.state = type("S", (), {"done": lambda self, name: name in ("stretch", "twist")})()

@@ -199,7 +199,9 @@ class Protocol(Section):
                                    "'probe': a fast probe at probe_loading_rate finds where the brushes separate, "
                                    "then the run goes back probe_margin in ln t and loads at loading_rate from "
                                    "there; 'linear': t grows linearly, by loading_rate t_0 per L/c (a ramp of the "
-                                   "paper's code)", "", _one_of("constant", "probe", "linear"))
+                                   "paper's code); 'holds': no rate, t_M is the largest tension under which the yarn "
+                                   "comes to rest, bracketed by holds of hold_time and bisected in ln t to "
+                                   "hold_ln_tolerance (yarnmd.loading)", "", _one_of("constant", "probe", "linear", "holds"))
     separation_criterion: str = _param("sliding", "force mode: 'sliding': the brushes separate when half the fibres "
                                        "slide, and t_M is t then; 'pull_out': the loading goes on until the median "
                                        "fibre has slipped separation_slip L, and t_M is t then (the largest t the "
@@ -223,6 +225,11 @@ class Protocol(Section):
                                                 "the probe's creep speed (at 1 the probe goes back 0.1 to 1.6 "
                                                 "above t_M at N = 20 to 100, where at 10 it overshoots by 1.4 to "
                                                 "3 or reaches the cap); unset: sliding_factor", "", _positive, kind=float, optional=True)
+    hold_time: float = _param(20.0, "force mode, 'holds' schedule: how long each tension is held (reached over its "
+                              "first quarter); the yarn slides under it when half the fibres' slips advance by more "
+                              "than 0.1 d over its second half", "L/c", _positive)
+    hold_ln_tolerance: float = _param(0.05, "force mode, 'holds' schedule: the holds bisect until the largest tension "
+                                      "that rested and the smallest that slid are this close in ln t", "", _positive)
 
 
 @dataclass(frozen=True)
@@ -268,7 +275,8 @@ class Numerics(Section):
 LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation_damping": 0.0,
                 "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1,
                 "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1,
-                "protocol.probe_sliding_factor": None, "numerics.compress_dumps": True}
+                "protocol.probe_sliding_factor": None, "numerics.compress_dumps": True, "protocol.hold_time": 20.0,
+                "protocol.hold_ln_tolerance": 0.05}
 
 SECTIONS: dict[str, type[Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

@@ -47,7 +47,8 @@ from .progress import Progress
 from .run_folder import RESULT_FILE, FolderLock, RunFolderError, RunState, is_root
 # what validation scripts and benchmarks import from here, from before run_folder.py was split out
 from .run_folder import LOCK_FILE, STATE_FILE, copy_stages, read_json_object, stage_files  # noqa: F401
-from .stages import DisplacementSeparation, ForceSeparation, Stage, StageError, Stretch, Twist
+from .separation import DisplacementSeparation, ForceSeparation
+from .stages import Stage, StageError, Stretch, Twist
 from .versions import versions
 
 

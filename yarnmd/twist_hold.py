@@ -23,7 +23,7 @@ of the pulled ends' force decides whether the yarn keeps its twist:
   azimuth) by a stiff spring, and are free radially and along z; the free ends keep t_0
   and s. It tells whether holding the ends' radius, as the grips do, matters.
 
-Each hold is one small object handed to :class:`yarnmd.stages.ForceSeparation`; its
+Each hold is one small object handed to :class:`yarnmd.separation.ForceSeparation`; its
 ``apply`` issues its fixes after the tension fixes, and the probe schedule calls it again
 on the engine it restarts from a snapshot.
 """

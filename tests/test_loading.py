@@ -1,0 +1,267 @@
+"""The loading schedules of the force separation (yarnmd.loading), each on its own.
+
+Unit tests drive each schedule with a cheap stand-in for a yarn of known capacity: it stays
+at rest while ln(t / t_0) is at or below its capacity and every fibre slides above it, at a
+speed growing with the excess tension. That checks the schedules' logic (where they load,
+where they go back, what they bracket), not physics: the physics is in the tests marked
+``lammps`` at the end, on the 4-fibre yarn.
+"""
+
+import math
+import re
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from yarnmd.config import load_config
+from yarnmd.loading import (HOLD_FIRST_STEP, PROBE_SNAPSHOT_SPACING, SCHEDULES, ConstantRate, Holds, LinearRamp,
+                            Probe, loading_schedule)
+from yarnmd.separation import ForceSeparation
+from yarnmd.stages import Stage, StageError
+
+N_FIBRES = 4
+LENGTH = 100.0        # m: L
+TRANSIT = 1.0         # s: L / c
+CHUNK = 0.5 * TRANSIT
+
+
+class CapacityYarn:
+    """Not a yarn: at rest while ln(t / t_0) <= ``capacity``; above, every fibre slides at
+    ``mobility`` (m/s) times the excess tension (t - t_c) / t_0."""
+
+    def __init__(self, capacity: float, mobility: float = 1.0):
+        self.capacity, self.mobility = capacity, mobility
+
+    def slip_speed(self, ln_t: float) -> float:
+        return self.mobility * max(math.exp(ln_t) - math.exp(self.capacity), 0.0)
+
+
+class FakeEngine:
+    def __init__(self):
+        self.time, self.step, self.is_root, self.commands = 0.0, 0, True, []
+
+    def command(self, text):
+        self.commands.append(text)
+
+
+def fake_sim(*overrides):
+    return SimpleNamespace(config=load_config(overrides=list(overrides)), engine=FakeEngine(),
+                           beads=SimpleNamespace(stretching_tension=1.0, transit_time=TRANSIT,
+                                                 sound_speed=LENGTH / TRANSIT),
+                           geometry=SimpleNamespace(fibre_diameter=1.0, length=LENGTH, n_fibres=N_FIBRES))
+
+
+class FakeStage(ForceSeparation):
+    """The force separation's bookkeeping around a schedule, with CapacityYarn for LAMMPS."""
+
+    def __init__(self, schedule, yarn):
+        super().__init__(schedule)
+        self.yarn, self.restarts, self.written = yarn, [], []
+
+    def setup(self, sim):
+        Stage.setup(self, sim)
+        self.last_slips, self.last_time = np.zeros(N_FIBRES), sim.engine.time
+        self.earlier_transits, self.earlier_steps, self.fresh = 0.0, 0, False
+        self.t_half_sliding = self.t_M = None
+        self.schedule.begin(sim)
+        self.schedule.set_tension(sim)
+        self.schedule.started(self, sim)
+
+    def snapshot(self, sim, name):
+        snap = {"time": sim.engine.time, "step": sim.engine.step, "path": name,
+                "last_slips": self.last_slips.copy(), "last_time": self.last_time,
+                "ln_t_now": self.schedule.ln_tension(sim, sim.engine.time)}
+        self.written.append(snap)
+        return snap
+
+    def remove_snapshot(self, sim, snap):
+        pass
+
+    def restart_from(self, sim, snap):
+        self.restarts.append(snap)
+        sim.engine.time, sim.engine.step = snap["time"], snap["step"]
+        self.last_slips, self.last_time = snap["last_slips"].copy(), snap["last_time"]
+        self.t_half_sliding = None
+        self.schedule.set_tension(sim)
+
+    def advance(self, sim):
+        sim.engine.time += CHUNK
+        sim.engine.step += 1
+        ln_t = self.schedule.ln_tension(sim, sim.engine.time)
+        t = math.exp(ln_t)
+        speed = np.full(N_FIBRES, self.yarn.slip_speed(ln_t))
+        slips = self.last_slips + speed * CHUNK
+        self.last_slips, self.last_time = slips, sim.engine.time
+        creep = self.schedule.creep_speed(sim, t)
+        row = {"t": t, "t_over_t0": t, "median_slip": float(np.median(slips)), "creep_speed": creep,
+               "sliding_fraction": float(np.mean(speed > sim.config.protocol.sliding_factor * creep))}
+        self.history.append(row)
+        return self.schedule.advance(self, sim, row, speed)
+
+
+def separate(schedule, yarn, *overrides, max_chunks=100_000):
+    sim = fake_sim(*overrides)
+    stage = FakeStage(schedule, yarn)
+    stage.setup(sim)
+    for _ in range(max_chunks):
+        if stage.advance(sim):
+            return stage, sim
+    raise AssertionError("the schedule never found t_M")
+
+
+def lammps_tension(command: str, time: float) -> float:
+    """ln(t / t_0) from a schedule's LAMMPS variable extra_tension (t_0 = 1), evaluated here."""
+    expr = re.fullmatch(r"variable extra_tension equal (.*)", command.strip()).group(1)
+    return math.log1p(eval(expr, {"exp": math.exp, "time": time}))
+
+
+# every schedule --------------------------------------------------------------------------
+def test_every_schedule_config_names_is_one_yarnmd_has():
+    assert set(SCHEDULES) == {"constant", "linear", "probe", "holds"}
+    for name in SCHEDULES:
+        assert loading_schedule(name).name == name
+
+
+@pytest.mark.parametrize("name", sorted(SCHEDULES))
+def test_the_tension_lammps_applies_is_the_one_the_schedule_gives(name):
+    """The unit tests follow ln_tension; LAMMPS gets the variable: they must agree."""
+    sim = fake_sim()
+    sim.engine.time = 3.0
+    schedule = loading_schedule(name)
+    schedule.begin(sim)
+    schedule.set_tension(sim)
+    for time in (3.0, 4.2, 7.5, 30.0):
+        assert lammps_tension(sim.engine.commands[-1], time) == pytest.approx(schedule.ln_tension(sim, time),
+                                                                               abs=1e-12)
+
+
+# constant --------------------------------------------------------------------------------
+def test_a_constant_rate_separates_just_above_the_capacity():
+    stage, _ = separate(ConstantRate(), CapacityYarn(2.0))
+    # detection: slip speed above 10 creep speeds, (t - t_c) > 10 (c/2) prestrain rate t: t_c / 0.9
+    assert 2.0 < math.log(stage.t_M) < 2.0 - math.log(0.9) + 0.02 * CHUNK
+    assert stage.schedule.results() == {"probes": [], "quasi_static_start_ln_t": 0.0, "settles": []}
+
+
+def test_a_constant_rate_overshoots_less_at_half_the_rate():
+    fast, _ = separate(ConstantRate(), CapacityYarn(2.0), "protocol.loading_rate=0.02")
+    slow, _ = separate(ConstantRate(), CapacityYarn(2.0), "protocol.loading_rate=0.01")
+    assert 2.0 < math.log(slow.t_M) < math.log(fast.t_M)
+    # the lag (the overshoot) is about halved
+    assert math.log(slow.t_M) - 2.0 == pytest.approx(0.5 * (math.log(fast.t_M) - 2.0), rel=0.15)
+
+
+def test_a_constant_rate_gives_up_at_max_tension_ratio():
+    with pytest.raises(StageError, match=r"no separation up to t/t0 = 10.* .protocol.max_tension_ratio = 10.; 0% of fibres sliding"):
+        separate(ConstantRate(), CapacityYarn(5.0), "protocol.max_tension_ratio=10")
+
+
+# linear ----------------------------------------------------------------------------------
+def test_a_linear_ramp_loads_linearly_in_time_and_separates_above_the_capacity():
+    stage, sim = separate(LinearRamp(), CapacityYarn(1.0))
+    ts = [h["t"] for h in stage.history]
+    assert np.allclose(np.diff(ts), 0.02 * CHUNK / TRANSIT)  # d(t / t_0) = loading_rate per L/c
+    # its creep speed does not grow with t: (c / 2) prestrain rate
+    assert stage.history[-1]["creep_speed"] == pytest.approx(0.5 * LENGTH * 1e-3 * 0.02)
+    assert 1.0 < math.log(stage.t_M) < 1.0 + 0.01
+
+
+# probe -----------------------------------------------------------------------------------
+def test_a_probe_goes_back_by_its_margin_and_the_slow_loading_finds_t_M():
+    probe, sim = separate(Probe(), CapacityYarn(2.0))
+    constant, _ = separate(ConstantRate(), CapacityYarn(2.0))
+    r = probe.schedule.results()
+    first = r["probes"][0]
+    assert first["rate"] == 0.2 and first["ln_t_separated"] > 2.0
+    # back to the last snapshot at or below ln t_probe - probe_margin, one snapshot every 0.1
+    assert first["ln_t_separated"] - 0.6 - PROBE_SNAPSHOT_SPACING - 0.2 * CHUNK < first["restart_ln_t"]
+    assert first["restart_ln_t"] <= first["ln_t_separated"] - 0.6
+    assert probe.restarts[-1]["ln_t"] == r["quasi_static_start_ln_t"] == first["restart_ln_t"]
+    # the restarted yarn was at rest at once: held for SETTLE_CHUNKS chunks, then loaded
+    assert r["settles"] == [{"ln_t": first["restart_ln_t"], "transits": 2 * CHUNK, "at_rest": True}]
+    # and the slow loading gives what a constant rate gives from t_0
+    assert math.log(probe.t_M) == pytest.approx(math.log(constant.t_M), abs=0.02 * CHUNK)
+
+
+def test_a_probe_restarted_into_a_moving_yarn_goes_back_further():
+    class Restless(CapacityYarn):
+        """Keeps sliding after any restart above t_0 (a yarn the fast probe left moving)."""
+        def slip_speed(self, ln_t):
+            return 1.0 if ln_t > 0 and stage.schedule.phase == "settle" else super().slip_speed(ln_t)
+
+    stage = None
+    sim = fake_sim()
+    stage = FakeStage(Probe(), Restless(2.0))
+    stage.setup(sim)
+    while not stage.advance(sim):
+        pass
+    settles = stage.schedule.results()["settles"]
+    assert settles and not settles[0]["at_rest"]
+    # it went back to t_0, the yarn the twist stage left, which needs no settling
+    assert stage.schedule.results()["quasi_static_start_ln_t"] == 0.0
+    assert 2.0 < math.log(stage.t_M) < 2.0 - math.log(0.9) + 0.01
+
+
+# holds -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("capacity", [0.0, 0.6, 3.0])
+def test_holds_bracket_the_capacity_to_the_tolerance(capacity):
+    stage, _ = separate(Holds(), CapacityYarn(capacity))
+    lo, hi = stage.schedule.results()["holds_bracket_ln_t"]
+    assert lo <= capacity <= hi and hi - lo <= 0.05
+    assert math.log(stage.t_M) == pytest.approx(0.5 * (lo + hi))
+
+
+def test_holds_without_any_capacity_bracket_t_0():
+    # an untwisted yarn rests at t_0 and slides above: T_M / T_0 = 1 is in the bracket
+    stage, _ = separate(Holds(), CapacityYarn(0.0))
+    r = stage.schedule.results()
+    assert r["holds_bracket_ln_t"][0] == 0.0 and r["t_rested_over_t0"] == 1.0
+    assert all(h["outcome"] == "slides" for h in r["holds"])
+
+
+def test_holds_double_their_step_until_one_slides_then_bisect():
+    stage, _ = separate(Holds(), CapacityYarn(3.0))
+    holds = stage.schedule.results()["holds"]
+    s = HOLD_FIRST_STEP
+    assert [h["ln_t"] for h in holds[:4]] == [s, 3 * s, 7 * s, 15 * s]
+    assert [h["outcome"] for h in holds[:4]] == ["rests", "rests", "rests", "slides"]
+    assert holds[4]["ln_t"] == pytest.approx(11 * s)  # half-way between 7 s and 15 s
+
+
+def test_each_hold_after_one_that_slid_starts_from_the_last_rested_state():
+    stage, _ = separate(Holds(), CapacityYarn(3.0))
+    holds = stage.schedule.results()["holds"]
+    slid = [i for i, h in enumerate(holds[:-1]) if h["outcome"] == "slides"]
+    assert len(slid) >= 3 and len(stage.restarts) == len(slid)
+    for i, snap in zip(slid, stage.restarts):
+        rested = max([0.0] + [h["ln_t"] for h in holds[:i + 1] if h["outcome"] == "rests"])
+        assert snap["ln_t_now"] == pytest.approx(rested)
+        assert np.all(snap["last_slips"] == 0.0)  # a yarn at rest has not slipped
+
+
+def test_holds_decide_on_the_second_half_of_each_hold_so_the_bracket_does_not_move_with_the_hold_time():
+    short, _ = separate(Holds(), CapacityYarn(1.3, mobility=1.0), "protocol.hold_time=10")
+    long, _ = separate(Holds(), CapacityYarn(1.3, mobility=1.0), "protocol.hold_time=40")
+    assert short.schedule.results()["holds_bracket_ln_t"] == long.schedule.results()["holds_bracket_ln_t"]
+    assert all(h["transits"] <= 10 + 1e-9 for h in short.schedule.results()["holds"])
+
+
+def test_a_hold_ends_as_soon_as_half_the_fibres_move():
+    stage, _ = separate(Holds(), CapacityYarn(0.0), "protocol.hold_time=40")
+    first = stage.schedule.results()["holds"][0]
+    assert first["outcome"] == "slides" and first["transits"] < 40
+
+
+def test_holds_stop_at_max_tension_ratio():
+    with pytest.raises(StageError, match=r"rests under t/t0 = 10 .protocol.max_tension_ratio = 10.; no hold slid"):
+        separate(Holds(), CapacityYarn(5.0), "protocol.max_tension_ratio=10")
+
+
+def test_a_bad_hold_setting_is_refused_in_one_line():
+    from yarnmd.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="protocol.hold_time"):
+        load_config(overrides=["protocol.hold_time=0"])
+    with pytest.raises(ConfigError, match="protocol.loading_schedule"):
+        load_config(overrides=["protocol.loading_schedule=hold"])

@@ -1,0 +1,392 @@
+"""How the tension on the pulled ends grows in a force separation (``protocol.loading_schedule``).
+
+The separation stage (:class:`yarnmd.separation.ForceSeparation`) applies the tension t that
+its schedule gives to brush A's bottom ends and brush B's top ends, measures every fibre's
+slip each chunk, and hands that to the schedule, which says when t_M is found. One small
+object per way of loading, as HOOMD hands its ``variant`` objects to its operations:
+
+- :class:`ConstantRate` (``constant``): ln(t / t_0) grows at ``loading_rate`` per L/c from
+  t_0; t_M is t when the brushes separate.
+- :class:`LinearRamp` (``linear``): t = t_0 (1 + loading_rate time / (L/c)), a ramp linear in
+  time as in the paper's code; its creep speed is (c / 2) prestrain loading_rate.
+- :class:`Probe` (``probe``, the default): a fast probe, then a quasi-static loading from a
+  yarn at rest a little below where the probe separated.
+- :class:`Holds` (``holds``): no rate at all. t_M is the largest tension under which the
+  yarn comes to rest, bracketed by holds and bisected in ln t.
+
+The three ramps measure a t_M that moves with the rate (each halving of loading_rate lowers
+ln(t_M / t_0) by 0.12 to 0.26: the sliding threshold scales with the rate); the holds do not.
+
+A schedule talks to its stage through: ``stage.separated(sim, row, speed[, factor])``,
+``stage.check_cap(sim, row)``, ``stage.snapshot(sim, name)``, ``stage.restart_from(sim, snap)``,
+``stage.remove_snapshot(sim, snap)``, ``stage.last_slips`` (m, per fibre) and the results
+``stage.t_M`` and ``stage.t_half_sliding`` (N). It defines the LAMMPS variable
+``extra_tension`` (t - t_0, N) and gives the same tension in Python, :meth:`ln_tension`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .stages import StageError
+
+#: 'probe' schedule: a restart snapshot of the probe every this much in ln t.
+PROBE_SNAPSHOT_SPACING = 0.1
+#: 'probe' schedule: the yarn restarted from a probe snapshot is at rest when every fibre's
+#: slip speed stays below the quasi-static creep speed for this many chunks ...
+SETTLE_CHUNKS = 2
+#: ... within this many transit times L/c, or the run goes back further.
+SETTLE_MAX_TRANSITS = 10.0
+
+
+class LoadingSchedule:
+    """How t grows on the pulled ends, and what the stage's measurements mean for t_M.
+
+    ``phase``: what the loading is doing now ("quasi-static": the loading that measures
+    t_M); ``rate``: its growth rate of ln(t / t_0) per L/c (``linear``: of t / t_0).
+    """
+
+    name = ""
+
+    def __init__(self):
+        self.phase = "quasi-static"
+        self.rate = 0.0
+        self.ramp_time = 0.0  # s: when the present ramp started ...
+        self.ramp_ln = 0.0    # ... from this ln(t / t_0)
+
+    def begin(self, sim) -> None:
+        """Set the schedule up at the start of the stage (no LAMMPS command)."""
+        self.rate = sim.config.protocol.loading_rate
+        self.ramp_time, self.ramp_ln = sim.engine.time, 0.0
+
+    def started(self, stage, sim) -> None:
+        """Called once the stage's fixes are in place."""
+
+    def ln_tension(self, sim, time: float) -> float:
+        """ln(t / t_0) the schedule gives at ``time`` (s), as its LAMMPS variable does."""
+        raise NotImplementedError
+
+    def set_tension(self, sim) -> None:
+        """(Re)define the LAMMPS variable extra_tension, t - t_0 (N)."""
+        raise NotImplementedError
+
+    def creep_speed(self, sim, t_over_t0: float) -> float:
+        """The elastic creep speed v_el (m/s): how fast a fibre's centre moves by the stretch
+        of the loading alone, (c / 2) prestrain d(t / t_0) / d(time / (L/c))."""
+        return 0.5 * sim.beads.sound_speed * sim.config.protocol.prestrain * self.rate * t_over_t0
+
+    def advance(self, stage, sim, row: dict, speed: np.ndarray) -> bool:
+        """After one chunk (``row``: the stage's history row; ``speed``: each fibre's slip
+        speed, m/s): True once t_M is found (then ``stage.t_M`` is set)."""
+        raise NotImplementedError
+
+    def finish(self, stage, sim) -> None:
+        """Remove what the schedule left in the run folder."""
+
+    def results(self) -> dict:
+        """What the schedule adds to the stage's results in result.json."""
+        return {}
+
+
+class ConstantRate(LoadingSchedule):
+    """ln(t / t_0) grows at ``loading_rate`` per L/c from t_0 until the brushes separate:
+    t = t_0 exp(rate time / (L/c)), the same resolution in ln t at every amplification."""
+
+    name = "constant"
+
+    def ln_tension(self, sim, time):
+        rate = 0.0 if self.phase == "settle" else self.rate / sim.beads.transit_time
+        return self.ramp_ln + rate * (time - self.ramp_time)
+
+    def set_tension(self, sim):
+        """ln t = ramp_ln + rate (time - ramp_time), held at ramp_ln while the yarn settles."""
+        t0 = sim.beads.stretching_tension
+        rate = 0.0 if self.phase == "settle" else self.rate / sim.beads.transit_time  # d ln t / dt, 1/s
+        sim.engine.command(f"variable extra_tension equal "
+                           f"{t0:.10g}*(exp({self.ramp_ln:.17g}+{rate:.10g}*(time-{self.ramp_time:.17g}))-1)")
+
+    def note_half_sliding(self, stage, row):
+        if row["sliding_fraction"] >= 0.5 and stage.t_half_sliding is None and self.phase == "quasi-static":
+            stage.t_half_sliding = row["t"]
+
+    def advance(self, stage, sim, row, speed):
+        self.note_half_sliding(stage, row)
+        if stage.separated(sim, row, speed):
+            stage.t_M = row["t"]
+            return True
+        stage.check_cap(sim, row)
+        return False
+
+    def results(self):
+        return {"probes": [], "quasi_static_start_ln_t": self.ramp_ln, "settles": []}
+
+
+class LinearRamp(ConstantRate):
+    """t = t_0 (1 + loading_rate time / (L/c)), a ramp linear in time (the paper's code);
+    rate is then d(t / t_0) / d(time / (L/c)) and the creep speed (c / 2) prestrain rate."""
+
+    name = "linear"
+
+    def ln_tension(self, sim, time):
+        return math.log1p(self.rate / sim.beads.transit_time * (time - self.ramp_time))
+
+    def set_tension(self, sim):
+        t0 = sim.beads.stretching_tension
+        rate = self.rate / sim.beads.transit_time
+        sim.engine.command(f"variable extra_tension equal {t0:.10g}*{rate:.10g}*(time-{self.ramp_time:.17g})")
+
+    def creep_speed(self, sim, t_over_t0):
+        return super().creep_speed(sim, 1.0)
+
+
+class Probe(ConstantRate):
+    """A fast probe, then a quasi-static loading from a yarn at rest below its separation.
+
+    The probe loads at ``probe_loading_rate`` (10x faster) and writes a restart snapshot
+    every PROBE_SNAPSHOT_SPACING in ln t. When the probe's brushes separate, at ln t_probe,
+    the run goes back to the last snapshot at or below ln t_probe - ``probe_margin`` and
+    loads from there at ``loading_rate``; t_M is where that quasi-static loading separates
+    them, so the quasi-static part spans at least probe_margin in ln t (0.6 = 30 L/c at
+    0.02). The fast probe loosens the yarn as it nears its separation: restarted from there,
+    the quasi-static loading separates at once. So when it separates within 0.1 of its start,
+    the run goes back another probe_margin. (N = 20, L/R = 60, mu_m = 1: the probe separated
+    at 4.1, the loading from 3.5 and 2.9 separated at once, from 2.3 at 3.06; a constant rate
+    gives 3.08. validation/speedups has the comparisons.)
+
+    A snapshot of the fast probe holds a moving yarn (slip speeds up to 8x the creep speed, a
+    kinetic energy 1e3 times that of a yarn at rest). So after going back, the tension is
+    first *held* at the snapshot's value (phase ``settle``) until every fibre's slip speed is
+    below the creep speed of the quasi-static loading on SETTLE_CHUNKS successive chunks;
+    only then does the quasi-static loading start and count. A yarn that does not come to
+    rest within SETTLE_MAX_TRANSITS, or whose brushes separate under the held tension, goes
+    back another probe_margin. Going back to the first snapshot (t_0) needs no settling: it
+    is the yarn the twist stage left (and a frictionless yarn, which nothing brings to rest,
+    could not settle).
+
+    ``probe_max_strain`` (unset by default) sends the probe back, as at a separation, once
+    the pulled fibres' strain prestrain t / t_0 passes it: the probe's last chunks, far past
+    t_M, cost the most (benchmarks/RESULTS.md). ``probe_sliding_factor`` (unset:
+    ``sliding_factor``) is the probe's own sliding threshold, in its creep speed: at 10 the
+    probe sees its brushes separate 1.4 to 3 above t_M at N = 20 to 100, or not below the
+    cap; at 1, 0.1 to 1.6 above it. Where the probe goes back never decides t_M, which the
+    quasi-static loading from a yarn at rest finds; it sets the cost.
+    """
+
+    name = "probe"
+
+    def begin(self, sim):
+        super().begin(sim)
+        self.phase, self.rate = "probe", sim.config.protocol.probe_loading_rate
+        self.snapshots: list[dict] = []
+        self.probe_results: list[dict] = []  # each probe (or loading) that went back
+        self.settles: list[dict] = []  # each hold after going back: ln t, how long, at rest or not
+
+    def started(self, stage, sim):
+        self.snapshot(stage, sim, 0.0)
+
+    def snapshot(self, stage, sim, ln_t):
+        self.snapshots.append({"ln_t": ln_t, **stage.snapshot(sim, f"probe_{len(self.snapshots)}")})
+
+    def advance(self, stage, sim, row, speed):
+        p = sim.config.protocol
+        t0 = sim.beads.stretching_tension
+        t = row["t"]
+        ln_t = math.log(t / t0)
+        if self.phase == "settle":
+            return self.settle(stage, sim, speed, row)
+        self.note_half_sliding(stage, row)
+        factor = p.probe_sliding_factor if self.phase == "probe" else None
+        if stage.separated(sim, row, speed, factor):
+            if self.phase == "probe":
+                self.go_back(stage, sim, ln_t)
+                return False
+            start = self.ramp_ln
+            if ln_t - start < PROBE_SNAPSHOT_SPACING and start > 0:
+                # separated as soon as the quasi-static loading began: start lower
+                self.go_back(stage, sim, start)
+                return False
+            stage.t_M = t
+            return True
+        if self.phase == "probe" and ln_t - self.snapshots[-1]["ln_t"] >= PROBE_SNAPSHOT_SPACING:
+            self.snapshot(stage, sim, ln_t)
+        strained = p.probe_max_strain is not None and p.prestrain * t / t0 > p.probe_max_strain
+        if self.phase == "probe" and (t / t0 > p.max_tension_ratio or strained):
+            # The fast probe detects a separation late (at N = 20 it separated at ln t = 7.0
+            # where the slow loading gave 4.95): reaching the cap, it goes back as if the
+            # brushes had separated there, and the slow loading decides.
+            self.go_back(stage, sim, ln_t)
+            return False
+        stage.check_cap(sim, row)
+        return False
+
+    def settle(self, stage, sim, speed, row) -> bool:
+        """One chunk at the held tension after going back: start the quasi-static loading
+        once the yarn is at rest, or go back further if it does not come to rest."""
+        at_rest = bool(np.all(np.abs(speed) < row["creep_speed"]))
+        self.rest_chunks = self.rest_chunks + 1 if at_rest else 0
+        waited = (sim.engine.time - self.settle_start) / sim.beads.transit_time
+        if self.rest_chunks >= SETTLE_CHUNKS:
+            self.settles.append({"ln_t": self.ramp_ln, "transits": waited, "at_rest": True})
+            self.phase, self.ramp_time = "quasi-static", sim.engine.time
+            self.set_tension(sim)
+        elif row["sliding_fraction"] >= 0.5 or waited >= SETTLE_MAX_TRANSITS:
+            self.settles.append({"ln_t": self.ramp_ln, "transits": waited, "at_rest": False})
+            self.go_back(stage, sim, self.ramp_ln)
+        return False
+
+    def go_back(self, stage, sim, ln_separated):
+        """Go back to a snapshot probe_margin below ln_separated; load quasi-statically from there."""
+        p = sim.config.protocol
+        below = [s for s in self.snapshots if s["ln_t"] <= ln_separated - p.probe_margin] or self.snapshots[:1]
+        snap = below[-1]
+        self.probe_results.append({"ln_t_separated": ln_separated, "restart_ln_t": snap["ln_t"], "rate": self.rate})
+        # The first snapshot is the yarn as the twist stage left it, the state a constant
+        # schedule starts from: it needs no settling.
+        self.phase, self.rate = ("settle" if snap is not self.snapshots[0] else "quasi-static"), p.loading_rate
+        self.ramp_time, self.ramp_ln = snap["time"], snap["ln_t"]
+        for later in [s for s in self.snapshots if s["ln_t"] > snap["ln_t"]]:
+            stage.remove_snapshot(sim, later)
+        self.snapshots = [s for s in self.snapshots if s["ln_t"] <= snap["ln_t"]]
+        stage.restart_from(sim, snap)
+        self.settle_start, self.rest_chunks = sim.engine.time, 0
+
+    def finish(self, stage, sim):
+        for snap in self.snapshots:
+            stage.remove_snapshot(sim, snap)
+
+    def results(self):
+        return {"probes": self.probe_results, "quasi_static_start_ln_t": self.ramp_ln, "settles": self.settles}
+
+
+#: 'holds' schedule: the first hold is this far above t_0 in ln t; until a hold slides, each
+#: next one is twice as far above the last tension that rested.
+HOLD_FIRST_STEP = 0.25
+#: 'holds' schedule: the held tension is reached over this fraction of the hold (ln t linear
+#: in time), so the step sends no shock down the fibres.
+HOLD_RAMP_FRACTION = 0.25
+#: 'holds' schedule: a fibre moves under a held tension when its slip advances by more than
+#: this many fibre diameters over the second half of the hold.
+HOLD_SLIP = 0.1
+
+
+class Holds(LoadingSchedule):
+    """A rate-free t_M: the largest tension under which the yarn comes to rest.
+
+    Each *hold* raises ln(t / t_0) from the last tension that rested to a target, linearly in
+    time over HOLD_RAMP_FRACTION of ``hold_time`` (L/c), and keeps it there until hold_time.
+    The yarn *slides* under the held tension when half the fibres move, a fibre moving when
+    its slip advances by more than HOLD_SLIP d over the second half of the hold (a mean slip
+    speed above 0.2 d / hold_time); or when, after the ramp, the median fibre has slipped
+    ``separation_slip`` L (a brush running away, which a long hold would let go far). The
+    hold ends as soon as it slides. It *rests* otherwise.
+
+    The targets: HOLD_FIRST_STEP above t_0, then steps doubling above the last rest until a
+    hold slides; then bisection in ln t between the largest tension that rested (lo) and the
+    smallest that slid (hi), until hi - lo <= ``hold_ln_tolerance``. A hold that rests goes on
+    from where it rested (the yarn has seen only tensions under which it rests); after one
+    that slid, the run restarts from the restart file of the last rested state. Then
+    t_M = t_0 exp((lo + hi) / 2), within [t_0 e^lo, t_0 e^hi]: result.json gives the bracket
+    (``holds_bracket_ln_t``) and every hold. The history's sliding_fraction is, with no
+    loading (creep speed 0), the fraction of fibres slipping forward at all; the holds decide
+    on ``moved_fraction``. No hold goes above max_tension_ratio.
+    """
+
+    name = "holds"
+
+    def begin(self, sim):
+        super().begin(sim)
+        p = sim.config.protocol
+        self.hold_time, self.tolerance = p.hold_time, p.hold_ln_tolerance
+        self.phase, self.rate = "hold", 0.0
+        self.lo, self.hi, self.step_ln = 0.0, None, HOLD_FIRST_STEP
+        self.holds: list[dict] = []  # each hold: its ln t, rests or slides, how long, moved fraction
+        self.start_hold(HOLD_FIRST_STEP, sim.engine.time)
+
+    def start_hold(self, target: float, time: float) -> None:
+        """The next hold: from ln t = lo at ``time`` (s) to ``target``."""
+        self.ramp_ln, self.target, self.ramp_time = self.lo, target, time
+        self.ramp_end_slips = None  # the slips when the held tension is reached ...
+        self.mid_slips = None  # ... and half-way through the hold
+
+    def started(self, stage, sim):
+        self.rested = stage.snapshot(sim, "hold")  # the last state that rested: t_0, as the twist left it
+
+    def ramp_time_s(self, sim) -> float:
+        return HOLD_RAMP_FRACTION * self.hold_time * sim.beads.transit_time
+
+    def ln_tension(self, sim, time):
+        f = min(max((time - self.ramp_time) / self.ramp_time_s(sim), 0.0), 1.0)
+        return self.ramp_ln + (self.target - self.ramp_ln) * f
+
+    def set_tension(self, sim):
+        t0, tr = sim.beads.stretching_tension, self.ramp_time_s(sim)
+        s, e = self.ramp_time, self.ramp_time + tr
+        f = f"((time-{s:.17g})/{tr:.10g}*(time<{e:.17g})+(time>={e:.17g}))"
+        sim.engine.command(f"variable extra_tension equal "
+                           f"{t0:.10g}*(exp({self.ramp_ln:.17g}+{self.target - self.ramp_ln:.17g}*{f})-1)")
+
+    def creep_speed(self, sim, t_over_t0):
+        return 0.0  # a held tension stretches nothing
+
+    def advance(self, stage, sim, row, speed):
+        p = sim.config.protocol
+        # time held, L/c, against the hold's marks (a chunk of chunk_steps is a little off chunk_time)
+        held = (sim.engine.time - self.ramp_time) / sim.beads.transit_time * (1 + 1e-3)
+        slips = stage.last_slips
+        if self.ramp_end_slips is None and held >= HOLD_RAMP_FRACTION * self.hold_time:
+            self.ramp_end_slips = slips.copy()
+        if self.mid_slips is None and held >= 0.5 * self.hold_time:
+            self.mid_slips = slips.copy()
+        advance = slips - (self.mid_slips if self.mid_slips is not None else slips)
+        moved = float(np.mean(advance > HOLD_SLIP * sim.geometry.fibre_diameter))
+        run_away = slips - (self.ramp_end_slips if self.ramp_end_slips is not None else slips)
+        pulled_out = float(np.median(run_away)) >= p.separation_slip * sim.geometry.length
+        row.update({"hold_ln_t": self.target, "moved_fraction": moved})
+        slid = moved >= 0.5 or pulled_out
+        if not slid and held < self.hold_time:
+            return False
+        self.holds.append({"ln_t": self.target, "outcome": "slides" if slid else "rests",
+                           "transits": (sim.engine.time - self.ramp_time) / sim.beads.transit_time,
+                           "moved_fraction": moved,
+                           "median_advance_over_d": float(np.median(advance)) / sim.geometry.fibre_diameter})
+        if slid:
+            self.hi = self.target
+        else:
+            self.lo = self.target
+            if self.hi is None:
+                self.step_ln *= 2
+        if self.hi is not None and self.hi - self.lo <= self.tolerance + 1e-12:
+            stage.t_M = sim.beads.stretching_tension * math.exp(0.5 * (self.lo + self.hi))
+            return True
+        cap = math.log(p.max_tension_ratio)
+        if self.hi is None and self.lo >= cap:
+            raise StageError(f"stage separate: the yarn rests under t/t0 = {math.exp(self.lo):.4g} "
+                             f"(protocol.max_tension_ratio = {p.max_tension_ratio:g}); no hold slid")
+        target = min(self.lo + self.step_ln, cap) if self.hi is None else 0.5 * (self.lo + self.hi)
+        if slid:  # back to the last state that rested
+            self.start_hold(target, self.rested["time"])
+            stage.restart_from(sim, self.rested)
+        else:
+            self.rested = stage.snapshot(sim, "hold")
+            self.start_hold(target, sim.engine.time)
+            self.set_tension(sim)
+        return False
+
+    def finish(self, stage, sim):
+        stage.remove_snapshot(sim, self.rested)
+
+    def results(self):
+        lo, hi = self.lo, self.hi
+        return {"holds": self.holds, "holds_bracket_ln_t": [lo, hi], "hold_time": self.hold_time,
+                "hold_ln_tolerance": self.tolerance,
+                "t_rested_over_t0": math.exp(lo), "t_slid_over_t0": None if hi is None else math.exp(hi)}
+
+
+SCHEDULES: dict[str, type[LoadingSchedule]] = {s.name: s for s in (ConstantRate, LinearRamp, Probe, Holds)}
+
+
+def loading_schedule(name: str) -> LoadingSchedule:
+    """A new schedule of the kind ``protocol.loading_schedule`` names (config.py checks the name)."""
+    return SCHEDULES[name]()
