@@ -33,7 +33,7 @@ class CapacityYarn:
     def __init__(self, capacity: float, mobility: float = 1.0):
         self.capacity, self.mobility = capacity, mobility
 
-    def slip_speed(self, ln_t: float) -> float:
+    def slip_speed(self, ln_t: float, time: float = 0.0) -> float:
         return self.mobility * max(math.exp(ln_t) - math.exp(self.capacity), 0.0)
 
 
@@ -90,7 +90,7 @@ class FakeStage(ForceSeparation):
         sim.engine.step += 1
         ln_t = self.schedule.ln_tension(sim, sim.engine.time)
         t = math.exp(ln_t)
-        speed = np.full(N_FIBRES, self.yarn.slip_speed(ln_t))
+        speed = np.full(N_FIBRES, self.yarn.slip_speed(ln_t, sim.engine.time))
         slips = self.last_slips + speed * CHUNK
         self.last_slips, self.last_time = slips, sim.engine.time
         creep = self.schedule.creep_speed(sim, t)
@@ -187,7 +187,7 @@ def test_a_probe_goes_back_by_its_margin_and_the_slow_loading_finds_t_M():
 def test_a_probe_restarted_into_a_moving_yarn_goes_back_further():
     class Restless(CapacityYarn):
         """Keeps sliding after any restart above t_0 (a yarn the fast probe left moving)."""
-        def slip_speed(self, ln_t):
+        def slip_speed(self, ln_t, time=0.0):
             return 1.0 if ln_t > 0 and stage.schedule.phase == "settle" else super().slip_speed(ln_t)
 
     stage = None
@@ -247,6 +247,31 @@ def test_holds_decide_on_the_second_half_of_each_hold_so_the_bracket_does_not_mo
     assert all(h["transits"] <= 10 + 1e-9 for h in short.schedule.results()["holds"])
 
 
+def test_a_yarn_that_slows_down_under_a_held_tension_rests_and_one_that_keeps_its_speed_slides():
+    class Settling(CapacityYarn):
+        """Below its capacity, slips after every rise of t at a speed decaying over ``tau``."""
+        def __init__(self, capacity, tau):
+            super().__init__(capacity)
+            self.tau = tau
+
+        def slip_speed(self, ln_t, time=0.0):
+            since = time - stage.schedule.ramp_time
+            return super().slip_speed(ln_t) + 0.05 * math.exp(-since / self.tau)
+
+    stage = FakeStage(Holds(), Settling(1.0, tau=2.0))  # hold 20 L/c: slows 12x per quarter
+    sim = fake_sim()
+    stage.setup(sim)
+    while not stage.advance(sim):
+        pass
+    lo, hi = stage.schedule.results()["holds_bracket_ln_t"]
+    assert lo <= 1.0 <= hi and hi - lo <= 0.05
+    stage = FakeStage(Holds(), Settling(1.0, tau=1e9))  # a steady creep that never stops
+    stage.setup(sim)
+    while not stage.advance(sim):
+        pass
+    assert stage.schedule.results()["holds_bracket_ln_t"] == [0.0, 0.03125]
+
+
 def test_a_hold_ends_as_soon_as_half_the_fibres_move():
     stage, _ = separate(Holds(), CapacityYarn(0.0), "protocol.hold_time=40")
     first = stage.schedule.results()["holds"][0]
@@ -265,3 +290,103 @@ def test_a_bad_hold_setting_is_refused_in_one_line():
         load_config(overrides=["protocol.hold_time=0"])
     with pytest.raises(ConfigError, match="protocol.loading_schedule"):
         load_config(overrides=["protocol.loading_schedule=hold"])
+
+
+# on LAMMPS: the 4-fibre yarn (360 beads) ------------------------------------------------
+TINY = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e-4", "numerics.dump_interval=0",
+        "numerics.calibrate_friction=false", "protocol.twist_hold=grips"]
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    """Run one separation of the 4-fibre yarn at ``turns`` turns (its stretch and twist run
+    once per twist and are copied), returning result.json's content."""
+    from yarnmd.build import build
+    from yarnmd.simulation import copy_stages, run
+
+    tmp = tmp_path_factory.mktemp("loading")
+    twisted, results = {}, {}
+
+    def separation(turns, *overrides):
+        name = "_".join([f"turns={turns:g}", *overrides]).replace("protocol.", "")
+        if name in results:
+            return results[name]
+        folder = build(load_config(overrides=TINY + [f"protocol.twist_turns={turns:g}", *overrides]),
+                       tmp / name).directory
+        if turns in twisted:
+            copy_stages(twisted[turns], folder, ("stretch", "twist"))
+        result = run(folder, quiet=True)
+        twisted.setdefault(turns, folder)
+        results[name] = result
+        print(name, result["T_M_over_T0"], result["ln_T_M_over_T0"], result["steps"]["separate"])
+        return result
+
+    return separation
+
+
+def _bracket(result):
+    return result["stages"]["separate"]["holds_bracket_ln_t"]
+
+
+@pytest.mark.lammps
+def test_an_untwisted_yarn_under_a_constant_rate_holds_only_t_0(tiny):
+    r = tiny(0, "protocol.loading_schedule=constant")
+    assert 1.0 < r["T_M_over_T0"] < 1.07  # measured: 1.062, the detection's lag
+
+
+@pytest.mark.lammps
+def test_a_constant_rate_at_half_the_rate_finds_t_M_lower_by_its_lag(tiny):
+    # measured: ln T_M/T_0 = 0.9995 at 0.02 per L/c, 0.9545 at 0.01: the sliding threshold
+    # scales with the rate, so halving it lowers ln by 0.045
+    fast = tiny(1, "protocol.loading_schedule=constant")
+    slow = tiny(1, "protocol.loading_schedule=constant", "protocol.loading_rate=0.01")
+    assert 0.03 < fast["ln_T_M_over_T0"] - slow["ln_T_M_over_T0"] < 0.06
+    assert fast["stages"]["separate"]["loading_schedule"] == "constant"
+
+
+@pytest.mark.lammps
+def test_a_linear_ramp_slows_down_in_ln_t_and_finds_less_than_the_exponential_one(tiny):
+    # at t / t_0 = 2.6 a ramp of 0.02 t_0 per L/c raises ln t by 0.0077 per L/c, slower than
+    # the exponential ramp at half the rate: it finds less than both (measured: 0.9475
+    # against 0.9995 and 0.9545)
+    exponential = tiny(1, "protocol.loading_schedule=constant")
+    half = tiny(1, "protocol.loading_schedule=constant", "protocol.loading_rate=0.01")
+    linear = tiny(1, "protocol.loading_schedule=linear")
+    assert linear["ln_T_M_over_T0"] < half["ln_T_M_over_T0"] < exponential["ln_T_M_over_T0"]
+    assert half["ln_T_M_over_T0"] - linear["ln_T_M_over_T0"] < 0.02
+
+
+@pytest.mark.lammps
+def test_the_probe_goes_back_from_above_t_M_and_finds_what_the_constant_rate_finds(tiny):
+    constant = tiny(1, "protocol.loading_schedule=constant")
+    probe = tiny(1, "protocol.loading_schedule=probe")
+    sep = probe["stages"]["separate"]
+    assert sep["probes"][0]["rate"] == 0.2 and sep["probes"][0]["ln_t_separated"] > probe["ln_T_M_over_T0"] + 0.6
+    # measured: equal to 1e-12 (both on the same grid of chunks in ln t); one chunk is 0.01
+    assert probe["ln_T_M_over_T0"] == pytest.approx(constant["ln_T_M_over_T0"], abs=0.01)
+
+
+@pytest.mark.lammps
+def test_holds_of_an_untwisted_yarn_bracket_t_0(tiny):
+    # measured: every hold slides, down to ln t = 0.03125; the bracket is [0, 0.03125]
+    r = tiny(0, "protocol.loading_schedule=holds", "protocol.hold_time=10")
+    lo, hi = _bracket(r)
+    assert lo == 0.0 and hi <= 0.05  # T_M / T_0 = 1 is in the bracket
+    assert r["stages"]["separate"]["t_rested_over_t0"] == 1.0
+
+
+@pytest.mark.lammps
+def test_holds_twice_as_long_give_the_same_bracket_and_it_is_where_the_rate_goes_to_zero(tiny):
+    # measured: [0.90625, 0.9375] at both hold times; constant rates 0.02 and 0.01 give 0.9995
+    # and 0.9545, whose straight line in the rate reaches 0.9096 at zero rate
+    short = tiny(1, "protocol.loading_schedule=holds", "protocol.hold_time=10")
+    long = tiny(1, "protocol.loading_schedule=holds", "protocol.hold_time=20")
+    (lo, hi), (lo2, hi2) = _bracket(short), _bracket(long)
+    assert hi - lo <= 0.05 and hi2 - lo2 <= 0.05
+    assert abs((lo + hi) / 2 - (lo2 + hi2) / 2) <= max(hi - lo, hi2 - lo2)
+    fast = tiny(1, "protocol.loading_schedule=constant")["ln_T_M_over_T0"]
+    slow = tiny(1, "protocol.loading_schedule=constant", "protocol.loading_rate=0.01")["ln_T_M_over_T0"]
+    assert lo2 <= 2 * slow - fast <= hi2
+    # every hold that rested held the whole hold time; the last is the bracket's lower end
+    rested = [h for h in long["stages"]["separate"]["holds"] if h["outcome"] == "rests"]
+    assert max(h["ln_t"] for h in rested) == lo2 and all(h["transits"] > 19.9 for h in rested)

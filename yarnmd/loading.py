@@ -266,9 +266,14 @@ HOLD_FIRST_STEP = 0.25
 #: 'holds' schedule: the held tension is reached over this fraction of the hold (ln t linear
 #: in time), so the step sends no shock down the fibres.
 HOLD_RAMP_FRACTION = 0.25
-#: 'holds' schedule: a fibre moves under a held tension when its slip advances by more than
-#: this many fibre diameters over the second half of the hold.
-HOLD_SLIP = 0.1
+#: 'holds' schedule: at the end of a hold, a fibre still moves when its slip advanced by more
+#: than this many fibre diameters over the last quarter of the hold, and by more than
+#: HOLD_SLOWING times its advance over the quarter before (it is not coming to rest) ...
+HOLD_SLIP = 0.01
+HOLD_SLOWING = 0.5
+#: ... and, at any time in the second half, a fibre that advanced this many fibre diameters
+#: since the half slides (the hold ends there).
+HOLD_RUN = 1.0
 
 
 class Holds(LoadingSchedule):
@@ -276,11 +281,19 @@ class Holds(LoadingSchedule):
 
     Each *hold* raises ln(t / t_0) from the last tension that rested to a target, linearly in
     time over HOLD_RAMP_FRACTION of ``hold_time`` (L/c), and keeps it there until hold_time.
-    The yarn *slides* under the held tension when half the fibres move, a fibre moving when
-    its slip advances by more than HOLD_SLIP d over the second half of the hold (a mean slip
-    speed above 0.2 d / hold_time); or when, after the ramp, the median fibre has slipped
-    ``separation_slip`` L (a brush running away, which a long hold would let go far). The
-    hold ends as soon as it slides. It *rests* otherwise.
+    The yarn *slides* under the held tension when half the fibres still move at the end of
+    the hold: a fibre moves when its slip advanced by more than HOLD_SLIP d over the hold's
+    last quarter and by more than HOLD_SLOWING times its advance over the third quarter
+    (sliding fibres speed up or keep their speed; a yarn coming to rest slows down, and one
+    at rest does not move: advances of 1e-5 to 2e-4 d were measured on the 4-fibre yarn).
+    A hold ends early, sliding, when half the fibres advanced HOLD_RUN d since its half, or
+    when the median fibre has slipped ``separation_slip`` L since the ramp (a brush running
+    away, which a long hold would let go far). It *rests* otherwise. Inertia sets the
+    resolution: two free brushes under an excess tension x t_0, at rest when the ramp ends,
+    slip past each other by (5 / 16) prestrain x (c T)^2 / L over the last quarter of a hold
+    of T, so the holds see an excess above about 3.2 HOLD_SLIP d L / (prestrain (c T)^2):
+    0.016 on the 4-fibre yarn (L = 20 d) at T = 10 L/c, 5e-4 on the default yarn (L = 150 d)
+    at 20 L/c. Doubling T divides it by 4, where halving a ramp's rate halves its lag.
 
     The targets: HOLD_FIRST_STEP above t_0, then steps doubling above the last rest until a
     hold slides; then bisection in ln t between the largest tension that rested (lo) and the
@@ -290,7 +303,8 @@ class Holds(LoadingSchedule):
     t_M = t_0 exp((lo + hi) / 2), within [t_0 e^lo, t_0 e^hi]: result.json gives the bracket
     (``holds_bracket_ln_t``) and every hold. The history's sliding_fraction is, with no
     loading (creep speed 0), the fraction of fibres slipping forward at all; the holds decide
-    on ``moved_fraction``. No hold goes above max_tension_ratio.
+    on the slips (``moved_fraction``: the fraction of fibres that ran, or at the end of the
+    hold that still move). No hold goes above max_tension_ratio.
     """
 
     name = "holds"
@@ -307,8 +321,7 @@ class Holds(LoadingSchedule):
     def start_hold(self, target: float, time: float) -> None:
         """The next hold: from ln t = lo at ``time`` (s) to ``target``."""
         self.ramp_ln, self.target, self.ramp_time = self.lo, target, time
-        self.ramp_end_slips = None  # the slips when the held tension is reached ...
-        self.mid_slips = None  # ... and half-way through the hold
+        self.marks: dict[float, np.ndarray] = {}  # the slips at 1/4 (ramp end), 1/2 and 3/4 of the hold
 
     def started(self, stage, sim):
         self.rested = stage.snapshot(sim, "hold")  # the last state that rested: t_0, as the twist left it
@@ -334,23 +347,25 @@ class Holds(LoadingSchedule):
         p = sim.config.protocol
         # time held, L/c, against the hold's marks (a chunk of chunk_steps is a little off chunk_time)
         held = (sim.engine.time - self.ramp_time) / sim.beads.transit_time * (1 + 1e-3)
-        slips = stage.last_slips
-        if self.ramp_end_slips is None and held >= HOLD_RAMP_FRACTION * self.hold_time:
-            self.ramp_end_slips = slips.copy()
-        if self.mid_slips is None and held >= 0.5 * self.hold_time:
-            self.mid_slips = slips.copy()
-        advance = slips - (self.mid_slips if self.mid_slips is not None else slips)
-        moved = float(np.mean(advance > HOLD_SLIP * sim.geometry.fibre_diameter))
-        run_away = slips - (self.ramp_end_slips if self.ramp_end_slips is not None else slips)
-        pulled_out = float(np.median(run_away)) >= p.separation_slip * sim.geometry.length
-        row.update({"hold_ln_t": self.target, "moved_fraction": moved})
-        slid = moved >= 0.5 or pulled_out
+        slips, d = stage.last_slips, sim.geometry.fibre_diameter
+        for mark in (HOLD_RAMP_FRACTION, 0.5, 0.75):
+            if mark not in self.marks and held >= mark * self.hold_time:
+                self.marks[mark] = slips.copy()
+        ramp_end, half, third = (self.marks.get(m, slips) for m in (HOLD_RAMP_FRACTION, 0.5, 0.75))
+        run = float(np.mean(slips - half > HOLD_RUN * d))
+        pulled_out = float(np.median(slips - ramp_end)) >= p.separation_slip * sim.geometry.length
+        last, before = slips - third, third - half
+        moving = float(np.mean((last > HOLD_SLIP * d) & (last > HOLD_SLOWING * before)))
+        row.update({"hold_ln_t": self.target, "moved_fraction": moving if held >= self.hold_time else run})
+        slid = run >= 0.5 or pulled_out
         if not slid and held < self.hold_time:
             return False
+        slid = slid or moving >= 0.5
         self.holds.append({"ln_t": self.target, "outcome": "slides" if slid else "rests",
                            "transits": (sim.engine.time - self.ramp_time) / sim.beads.transit_time,
-                           "moved_fraction": moved,
-                           "median_advance_over_d": float(np.median(advance)) / sim.geometry.fibre_diameter})
+                           "moving_fraction": moving, "run_fraction": run,
+                           "median_last_quarter_over_d": float(np.median(last)) / d,
+                           "median_third_quarter_over_d": float(np.median(before)) / d})
         if slid:
             self.hi = self.target
         else:
