@@ -53,7 +53,10 @@ def fake_sim(*overrides):
 
 
 class FakeStage(ForceSeparation):
-    """The force separation's bookkeeping around a schedule, with CapacityYarn for LAMMPS."""
+    """The force separation's bookkeeping around a schedule, with CapacityYarn for LAMMPS;
+    each chunk lasts ``chunk`` (s)."""
+
+    chunk = CHUNK
 
     def __init__(self, schedule, yarn):
         super().__init__(schedule)
@@ -86,12 +89,12 @@ class FakeStage(ForceSeparation):
         self.schedule.set_tension(sim)
 
     def advance(self, sim):
-        sim.engine.time += CHUNK
+        sim.engine.time += self.chunk
         sim.engine.step += 1
         ln_t = self.schedule.ln_tension(sim, sim.engine.time)
         t = math.exp(ln_t)
         speed = np.full(N_FIBRES, self.yarn.slip_speed(ln_t, sim.engine.time))
-        slips = self.last_slips + speed * CHUNK
+        slips = self.last_slips + speed * self.chunk
         self.last_slips, self.last_time = slips, sim.engine.time
         creep = self.schedule.creep_speed(sim, t)
         row = {"t": t, "t_over_t0": t, "median_slip": float(np.median(slips)), "creep_speed": creep,
@@ -270,6 +273,21 @@ def test_a_yarn_that_slows_down_under_a_held_tension_rests_and_one_that_keeps_it
     while not stage.advance(sim):
         pass
     assert stage.schedule.results()["holds_bracket_ln_t"] == [0.0, 0.03125]
+
+
+def test_a_hold_ends_at_the_chunk_end_nearest_its_hold_time_when_chunks_are_a_little_short():
+    # the default yarn (L/R = 40, l = d/2): a chunk is 333 whole steps of (L/c) / 666.67,
+    # 0.4995 L/c, so 40 chunks make 19.98 L/c; a 20 L/c hold ends there, not at 41 chunks
+    class ShortChunks(FakeStage):
+        chunk = 0.999 * CHUNK
+
+    sim = fake_sim()
+    stage = ShortChunks(Holds(), CapacityYarn(3.0))
+    stage.setup(sim)
+    while not stage.advance(sim):
+        pass
+    rested = [h for h in stage.schedule.results()["holds"] if h["outcome"] == "rests"]
+    assert rested and all(h["transits"] == pytest.approx(40 * stage.chunk) for h in rested)
 
 
 def test_a_hold_ends_as_soon_as_half_the_fibres_move():

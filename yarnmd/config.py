@@ -226,8 +226,9 @@ class Protocol(Section):
                                                 "above t_M at N = 20 to 100, where at 10 it overshoots by 1.4 to "
                                                 "3 or reaches the cap); unset: sliding_factor", "", _positive, kind=float, optional=True)
     hold_time: float = _param(20.0, "force mode, 'holds' schedule: how long each tension is held (reached over its "
-                              "first quarter); the yarn slides under it when half the fibres' slips advance by more "
-                              "than 0.1 d over its second half", "L/c", _positive)
+                              "first quarter); the yarn slides under it when half the fibres' slips still advance, by "
+                              "more than 0.01 d over its last quarter and more than half their advance over the "
+                              "quarter before, or run 1 d since its half", "L/c", _positive)
     hold_ln_tolerance: float = _param(0.05, "force mode, 'holds' schedule: the holds bisect until the largest tension "
                                       "that rested and the smallest that slid are this close in ln t", "", _positive)
 

@@ -345,8 +345,10 @@ class Holds(LoadingSchedule):
 
     def advance(self, stage, sim, row, speed):
         p = sim.config.protocol
-        # time held, L/c, against the hold's marks (a chunk of chunk_steps is a little off chunk_time)
-        held = (sim.engine.time - self.ramp_time) / sim.beads.transit_time * (1 + 1e-3)
+        # time held, L/c, plus half a chunk: a chunk of whole steps is a little off chunk_time
+        # (0.1 % short on the default yarn, where 40 chunks are 19.98 L/c), so a mark is met at
+        # the chunk end nearest to it, not one chunk later
+        held = (sim.engine.time - self.ramp_time) / sim.beads.transit_time + 0.5 * sim.config.numerics.chunk_time
         slips, d = stage.last_slips, sim.geometry.fibre_diameter
         for mark in (HOLD_RAMP_FRACTION, 0.5, 0.75):
             if mark not in self.marks and held >= mark * self.hold_time:
