@@ -42,7 +42,9 @@ extra:
     measure: twist, radius, gamma, H from bead positions
     calibration: the bead-chain friction calibration (on a chain, in a groove, in a cage)
     confinement: contact loads from a frame's overlaps against a fibre's own t r / p^2
-    stages: stretch, twist, separate
+    stages: the stretch and twist stages
+    separation: the separation stages, force- or displacement-driven
+    loading: the loading schedules of the force separation (constant, linear, probe, holds)
     twist_hold: how the pulled ends hold the twist
     simulation: yarnmd run, the stage loop
     run_folder: the run folder: lock, state, stage files and their checksums

@@ -23,7 +23,7 @@ LAYERS = {
     2: ["geometry", "beads", "measure", "tension", "curves", "sizes", "twist_hold", "run_output", "manifest",
         "peaks", "testers"],
     3: ["analysis", "experiments", "lammps_data", "lammps_input", "engine", "plots", "confinement"],
-    4: ["report", "build", "calibration", "stages", "run_folder", "mpi", "progress", "campaign"],
+    4: ["report", "build", "calibration", "stages", "loading", "separation", "run_folder", "mpi", "progress", "campaign"],
     5: ["simulation"],
     6: ["sweep"],
     7: ["cli", "__init__"],

@@ -137,6 +137,10 @@ RANGES: dict[str, Range] = {
                                           "gives in range", low_open=True),
     "protocol.probe_max_strain": Range(0, 1, "physical: a fibre strain of 100 %", low_open=True),
     "protocol.probe_sliding_factor": Range(1, 1000, "numerical: as sliding_factor"),
+    "protocol.hold_time": Range(1, 1e4, "run time: a hold shorter than a transit cannot tell resting from creeping; "
+                                        "1e4 L/c per hold is days at N = 20"),
+    "protocol.hold_ln_tolerance": Range(1e-3, 1, "numerical: below 1e-3 in ln t the bisection is finer than the "
+                                                 "holds' own rate dependence; above 1 it brackets nothing"),
     # numerics
     "numerics.timestep": Range(1e-16, 1, "numerical: 0 is automatic; sqrt(m / k) = l / c of the bead chain, which "
                                          "a step must stay below (checked too), is 3e-16 s at the least l and "
