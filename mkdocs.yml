@@ -47,7 +47,7 @@ extra:
     loading: the loading schedules of the force separation (constant, linear, probe, holds)
     twist_hold: how the pulled ends hold the twist
     simulation: yarnmd run, the stage loop
-    run_folder: the run folder: lock, state, stage files and their checksums
+    run_folder: the run folder, its lock, state, stage files and their checksums
     mpi: the MPI launcher
     progress: progress bars and lines
     engine: the only module that imports lammps

@@ -80,7 +80,7 @@ def write(rows: list[dict]) -> None:
     df = pd.DataFrame(rows)
     df.to_csv(HERE / "layers.csv", index=False, float_format="%.6g")
     with open(HERE / "table.md", "w") as out:
-        out.write("| N | turns | H | ln(T_M/T_0) | frame | layer | beads | own t r/p^2 (N/m) | contact load (N/m) "
+        out.write("| N | turns | H (mu = 1.13 mu_m) | ln(T_M/T_0) | frame | layer | beads | own t r/p^2 (N/m) | contact load (N/m) "
                   "| from the other brush (N/m) | other fibres touched | kappa = mu_m load_other / own | of the sums |\n")
         out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:

@@ -3,7 +3,8 @@
 The base is fig. 2(c)'s N = 20 and N = 40 series at mu_m = 0.5 (validation/fig2c: seed 1,
 l = d/2, prestrain 1e-3, contact modulus 1e9 Pa, grips, the probe schedule at 0.02 per L/c,
 L/R = 60). Each sweep_*.toml here changes one of these. For each setting this writes its
-points (table.md), fits of ln(T_M/T_0) against H through the origin and with a free intercept
+points (table.md), fits of ln(T_M/T_0) against H = mu_m theta^2 R / L (fig. 2(c)'s axis, theta
+and R measured after the twist) through the origin and with a free intercept
 (fits.md), the change of ln from the base point of the same twist (changes.md), and one
 figure (fig_convergence.png) of ln against H for every setting.
 
@@ -44,7 +45,7 @@ def point_row(folder: Path, setting: str) -> dict | None:
     if r.get("status") != "done" or r.get("ln_T_M_over_T0") is None:
         return None
     return {"setting": setting, "N": r["N"], "turns": r["config"]["protocol"]["twist_turns"],
-            "H": r["H"], "ln": r["ln_T_M_over_T0"], "theta_turns": r["theta_turns"],
+            "H": r["H_mu_m"], "ln": r["ln_T_M_over_T0"], "theta_turns": r["theta_turns"],
             "separate_s": r["wall_time_s"]["separate"], "twist_s": r["wall_time_s"]["twist"],
             "point": folder.name}
 
@@ -137,7 +138,7 @@ def plot(df: pd.DataFrame, fit_table: pd.DataFrame) -> None:
             if "slope" in f and not np.isnan(f["slope"]):
                 ax.plot(h, f["slope"] * h + f["intercept"], "-", color=color, lw=0.8)
         ax.set_title(f"N = {n}, mu_m = 0.5 (dashed: through 0; solid: free intercept)", fontsize=9)
-        ax.set_xlabel("H = mu_m theta^2 R / L")
+        ax.set_xlabel("H = mu_m theta^2 R / L (theta, R after the twist)")
         ax.legend(fontsize=7)
     axes[0].set_ylabel("ln(T_M / T_0)")
     fig.tight_layout()

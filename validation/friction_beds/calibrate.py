@@ -3,8 +3,8 @@
 A slider chain pressed by a line load q on a free chain (which it can ride over), into the
 groove of two fixed chains, and into a hexagonal cage of six (yarnmd.calibration, ``bed``),
 at the line loads measured at t_M (validation/confinement/layers.csv: the median contact load
-per unit length of the outer layer, r/R > 0.85, and of the whole yarn, at mu_m = 0.5) for
-N = 20, 40 and 100, at bead spacings d/2, d/3 and d/4. Reports the mean and the peak of
+per unit length over the whole yarn at mu_m = 0.5, the median over each N's twists) for
+N = 20, 40 and 100, at bead spacings d/2 and d/3. Reports the mean and the peak of
 -F_z / (q l) for each.
 
     python validation/friction_beds/calibrate.py     # writes friction.csv and table.md beside it
@@ -20,7 +20,7 @@ from yarnmd.config import Config
 
 HERE = Path(__file__).resolve().parent
 LAYERS = HERE.parent / "confinement" / "layers.csv"
-SPACINGS = {"d/2": 0.5, "d/3": 1 / 3, "d/4": 0.25}
+SPACINGS = {"d/2": 0.5, "d/3": 1 / 3}  # d/4 costs 4x d/2; not run yet
 MU_M = 0.5
 
 
@@ -34,6 +34,7 @@ def loads_at_t_M() -> pd.DataFrame:
 def main() -> None:
     rows = []
     loads = loads_at_t_M()
+    loads = loads[loads["N"].isin([20, 40, 100])]
     for spacing_name, fraction in SPACINGS.items():
         for load in loads.itertuples():
             cfg = Config().replace(yarn={"bead_spacing": fraction * 1e-3})
