@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from yarnmd.fits import line_fit, slope_through_origin
+
 HERE = Path(__file__).resolve().parent
 FIG2C = HERE.parent / "fig2c" / "runs" / "points"
 #: the base points: fig. 2(c)'s seed-1 series at mu_m = 0.5 (their configs hash as the
@@ -61,17 +63,15 @@ def load_points() -> pd.DataFrame:
 
 def fits(h: np.ndarray, ln: np.ndarray) -> dict:
     """Least squares through the origin (alpha) and with a free intercept (slope, intercept),
-    each with its standard error; NaN where there are too few points."""
-    out = {"points": len(h)}
-    if len(h) >= 2:
-        alpha = float(np.sum(h * ln) / np.sum(h * h))
-        resid = ln - alpha * h
-        out |= {"alpha": alpha, "alpha_se": float(np.sqrt(np.sum(resid ** 2) / (len(h) - 1) / np.sum(h * h)))}
-    if len(h) >= 3:
-        (slope, intercept), cov = np.polyfit(h, ln, 1, cov=True)
-        out |= {"slope": float(slope), "slope_se": float(np.sqrt(cov[0, 0])),
-                "intercept": float(intercept), "intercept_se": float(np.sqrt(cov[1, 1]))}
-    return out
+    each with its standard error (yarnmd.fits); left out (NaN) below two points through the origin
+    and below three with an intercept, where a fit has no error."""
+    nan = float("nan")
+    alpha, alpha_se, n = slope_through_origin(h, ln) if len(h) >= 2 else (nan, nan, len(h))
+    line = line_fit(h, ln)
+    free = len(h) >= 3
+    return {"points": n, "alpha": alpha, "alpha_se": alpha_se, "slope": line.slope if free else nan,
+            "slope_se": line.slope_stderr, "intercept": line.intercept if free else nan,
+            "intercept_se": line.intercept_stderr}
 
 
 def fmt(x, se=None, digits=3) -> str:
@@ -133,9 +133,9 @@ def plot(df: pd.DataFrame, fit_table: pd.DataFrame) -> None:
             color = f"C{k}"
             ax.plot(g["H"], g["ln"], "o", color=color, label=setting)
             f = fit_table[(fit_table["N"] == n) & (fit_table["setting"] == setting)].iloc[0]
-            if not np.isnan(f.get("alpha", np.nan)):
+            if not np.isnan(f["alpha"]):
                 ax.plot(h, f["alpha"] * h, "--", color=color, lw=0.8)
-            if "slope" in f and not np.isnan(f["slope"]):
+            if not np.isnan(f["slope"]):
                 ax.plot(h, f["slope"] * h + f["intercept"], "-", color=color, lw=0.8)
         ax.set_title(f"N = {n}, mu_m = 0.5 (dashed: through 0; solid: free intercept)", fontsize=9)
         ax.set_xlabel("H = mu_m theta^2 R / L (theta, R after the twist)")
