@@ -6,10 +6,7 @@ T_M to all digits, so the comparison is exact. The points are the cheapest commi
 each campaign (seconds to a minute and a half of wall time each on one core).
 """
 
-import csv
-import importlib.util
 import json
-import math
 from pathlib import Path
 
 import pytest
@@ -55,15 +52,16 @@ def test_a_committed_point_reruns_to_its_committed_result(campaign, tmp_path):
             assert result[key] == committed[key], key
 
 
-def test_a_run_checks_case_reruns_to_its_committed_row(tmp_path):
-    # run_checks commits no run folders, only results.csv (5 significant digits): its twist_0 case
-    spec = importlib.util.spec_from_file_location("run_checks", VALIDATION / "run_checks" / "run_checks.py")
-    run_checks = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(run_checks)
-    with open(VALIDATION / "run_checks" / "results.csv") as fh:
-        row = next(r for r in csv.DictReader(fh) if r["case"] == "twist_0")
-    cfg = load_config(overrides=run_checks.COMMON + run_checks.CASES["twist_0"])
-    result = run(build(cfg, tmp_path / "twist_0").directory, quiet=True)
-    assert sum(v["steps"] for v in result["stages"].values()) == int(row["steps"])
-    assert float(f"{result['T_M_over_T0']:.5g}") == float(row["T_M_over_T0"])
-    assert math.isclose(result["R"] * 1e3, float(row["R_mm"]), rel_tol=1e-4)
+def test_a_run_checks_run_reruns_to_its_committed_result(tmp_path):
+    # run_checks/results.csv is yarnmd 0.1.0's (its twist_0 case took 32499 steps then, 24975
+    # now, with the same T_M/T_0 = 1.0618 to its 5 digits); readme_runs/ holds the campaign's
+    # runs made with today's code, whole: the 4-fibre yarn with rotating beads is the cheapest
+    source = VALIDATION / "run_checks" / "readme_runs" / "four_fibre_rotating"
+    committed = json.loads((source / "result.json").read_text())
+    result = run(build(load_config(source / "config.toml"), tmp_path / "point").directory, quiet=True)
+    assert result["status"] == "done"
+    for stage in ("stretch", "twist", "separate"):
+        assert result["stages"][stage]["steps"] == committed["stages"][stage]["steps"], stage
+    for key in SAME:
+        if key in committed:
+            assert result[key] == committed[key], key
