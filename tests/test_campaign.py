@@ -78,7 +78,8 @@ def tiny_campaign(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("campaign") / "mine"
     tiny = ["yarn.n_fibres=4", "yarn.length_over_radius=20", "yarn.bead_spacing=2.5e-4",
-            "numerics.dump_interval=0", "numerics.calibrate_friction=false"]
+            "numerics.dump_interval=0", "numerics.calibrate_friction=false",
+            "numerics.compress_dumps=false"]  # plain frames, which the test removes by name
     for name, extra in (("twisted", ["protocol.twist_turns=1"]), ("straight", ["protocol.twist_turns=0"])):
         run(build(load_config(overrides=tiny + extra), root / "runs" / "points" / name).directory, quiet=True)
     build(load_config(overrides=tiny), root / "runs" / "points" / "unfinished")

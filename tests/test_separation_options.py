@@ -24,7 +24,10 @@ def test_a_field_at_its_later_default_leaves_the_hash_alone():
     plain = load_config()
     assert "separation_damping" not in plain.identity()["protocol"]
     # an optional field unset by default (None) cannot be written as an override: it is left out
-    assert config_hash(plain) == config_hash(load_config(overrides=[f"{k}={v!r}".replace("'", '"')
+    def toml(v):  # an override's value as TOML writes it
+        return str(v).lower() if isinstance(v, bool) else repr(v).replace("'", '"')
+
+    assert config_hash(plain) == config_hash(load_config(overrides=[f"{k}={toml(v)}"
                                                                     for k, v in LATER_FIELDS.items()
                                                                     if v is not None]))
     assert config_hash(plain) != config_hash(load_config(overrides=["protocol.separation_damping=0.01"]))
