@@ -10,6 +10,7 @@ import pytest
 
 from yarnmd import campaign
 from yarnmd.analysis import Analysis
+from yarnmd.report import write_analysis
 
 
 def test_fit_line_gives_the_textbook_slope_intercept_and_errors():
@@ -112,8 +113,8 @@ def test_a_loaded_campaign_is_the_analysis_of_its_runs_to_the_last_digit(tiny_ca
     most = next(r for r in loaded.rows if "_positions" in r)
     assert most["run"].endswith("twisted")
     # the report and tables of yarnmd analyze come out the same
-    loaded.write(tmp_path / "from_cache", figures=False)
-    direct.write(tmp_path / "from_runs", figures=False)
+    write_analysis(loaded, tmp_path / "from_cache", figures=False)
+    write_analysis(direct, tmp_path / "from_runs", figures=False)
     for name in ("results.csv", "fit.json", "report.md"):
         assert (tmp_path / "from_cache" / name).read_text() == (tmp_path / "from_runs" / name).read_text()
     # the same runs give the same cache, byte for byte
