@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 VALIDATION = ROOT / "validation"
 sys.path.insert(0, str(VALIDATION))
 from cache_runs import CAMPAIGNS  # noqa: E402
+from slim_frames import slim_file  # noqa: E402
 
 #: Campaigns whose summaries read each point's result.json (through yarnmd.sweep.point_results or alike).
 RESULT_READERS = ("bending", "optimal_radius", "rupture", "speedups", "staple")
@@ -78,3 +79,60 @@ def test_twist_hold_table_inputs_exist_for_every_finished_variant():
 def test_no_run_frame_is_committed_uncompressed():
     plain = [f for f in committed() if "/runs" in f and f.endswith((".lammpstrj", ".dump"))]
     assert plain == [], f"{len(plain)} uncompressed frames, e.g. {plain[:3]}"
+
+
+#: Issue 24, point 13: what a clone carries of validation/ (bytes git tracks)
+VALIDATION_BUDGET = 40e6
+CAMPAIGN_BUDGET = 20e6
+
+
+def test_validation_and_each_campaign_stay_within_their_size_budget():
+    sizes: dict[str, int] = {}
+    for f in committed():
+        campaign_name = f.split("/")[1]
+        sizes[campaign_name] = sizes.get(campaign_name, 0) + (ROOT / f).stat().st_size
+    assert sum(sizes.values()) < VALIDATION_BUDGET, sizes
+    assert {c: s for c, s in sizes.items() if s >= CAMPAIGN_BUDGET} == {}
+
+
+def test_every_frame_the_confinement_study_reads_is_committed():
+    sys.path.insert(0, str(VALIDATION / "confinement"))
+    from measure import NAMES, POINTS
+
+    tracked = set(committed("validation/fig2c"))
+    for name in NAMES:
+        for frame in ("twist_end.lammpstrj.gz", "separate_end.lammpstrj.gz", "separate_end_bonds.dump.gz"):
+            assert str((POINTS / name / frame).relative_to(ROOT)) in tracked, (name, frame)
+
+
+def test_slimming_a_frame_and_a_bond_dump_changes_nothing_their_readers_read(tmp_path):
+    # validation/slim_frames.py keeps the positions as the float32 MDAnalysis reads and the bonds'
+    # atoms and forces as written; checked here on a committed run's frames as yarnmd wrote them
+    import shutil
+
+    import numpy as np
+
+    from yarnmd.run_output import read_positions
+    from yarnmd.tension import read_bond_dump
+
+    source = VALIDATION / "fig2c" / "runs" / "points" / "n_fibres=10_friction=0.5_twist_turns=2.14_f2957227"
+    frame, bonds = tmp_path / "separate_end.lammpstrj.gz", tmp_path / "separate_end_bonds.dump.gz"
+    shutil.copy(source / frame.name, frame)
+    shutil.copy(source / bonds.name, bonds)
+    positions, dump = read_positions(frame), read_bond_dump(bonds)
+    assert "fx" in gzip_text(frame) and "c_bond_force[1]" in gzip_text(bonds)  # as yarnmd writes them
+    slim_file(frame)
+    slim_file(bonds)
+    assert "fx" not in gzip_text(frame) and "c_bond_force[1]" not in gzip_text(bonds)
+    for before, after in zip(positions, read_positions(frame)):
+        assert np.array_equal(before, after)
+    slimmed = read_bond_dump(bonds)
+    for column in ("atom1", "atom2", "tension"):
+        assert np.array_equal(dump[column].to_numpy(), slimmed[column].to_numpy()), column
+    assert slimmed["length"].isna().all()
+
+
+def gzip_text(path: Path) -> str:
+    import gzip
+
+    return gzip.decompress(path.read_bytes()).decode()

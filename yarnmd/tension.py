@@ -27,15 +27,25 @@ UNTWISTED = 0.1
 
 
 def read_bond_dump(path: str | Path) -> pd.DataFrame:
-    """A ``write_dump local`` file of ``index batom1 batom2 dist force`` as a DataFrame.
+    """A ``write_dump local`` file of the bonds (``property/local batom1 batom2``, ``bond/local dist force``).
 
-    Columns: atom1, atom2 (1-based atom IDs), length (m), tension (N, = -force).
+    Columns: atom1, atom2 (1-based atom IDs), length (m; NaN where the file has no
+    ``c_bond_force[1]``), tension (N, = -force). The columns are found by their names in the
+    ``ITEM: ENTRIES`` line (yarnmd writes ``index c_bond_atoms[1] c_bond_atoms[2]
+    c_bond_force[1] c_bond_force[2]``; validation/slim_frames.py keeps the atoms and the force
+    alone); a header without those names is read as ``index atom1 atom2 length force``.
     """
     lines = read_text(path).splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("ITEM: ENTRIES")) + 1
+    names = lines[start - 1].split()[2:]
     data = np.loadtxt(lines[start:], ndmin=2)
-    return pd.DataFrame({"atom1": data[:, 1].astype(int), "atom2": data[:, 2].astype(int),
-                         "length": data[:, 3], "tension": -data[:, 4]})
+    named = {"c_bond_atoms[1]", "c_bond_atoms[2]", "c_bond_force[2]"} <= set(names)
+    col = {n: i for i, n in enumerate(names)} if named else {
+        "c_bond_atoms[1]": 1, "c_bond_atoms[2]": 2, "c_bond_force[1]": 3, "c_bond_force[2]": 4}
+    length = data[:, col["c_bond_force[1]"]] if "c_bond_force[1]" in col else np.full(len(data), np.nan)
+    return pd.DataFrame({"atom1": data[:, col["c_bond_atoms[1]"]].astype(int),
+                         "atom2": data[:, col["c_bond_atoms[2]"]].astype(int),
+                         "length": length, "tension": -data[:, col["c_bond_force[2]"]]})
 
 
 def tension_profiles(positions: np.ndarray, fibre: np.ndarray, bonds: pd.DataFrame) -> pd.DataFrame:
