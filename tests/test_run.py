@@ -297,8 +297,9 @@ TWO_RANKS_SCATTER = 1e-9
 def test_a_large_h_point_on_two_ranks_runs_to_its_end_and_agrees_with_one_rank(tmp_path):
     """Issue 24, point 1: on two ranks this point ended at step 72,947 with "Bond atoms 734 735
     missing": a fibre sliding out in the fast probe stretched a bond beyond the ghost cutoff,
-    then d + skin = 1.1 mm. Its one-rank run is committed; on two ranks of a loaded machine the
-    friction calibration alone took over 40 min (issue 24 report)."""
+    then d + skin = 1.1 mm. Its one-rank run is committed. Measured on the idle machine: two
+    ranks run it to its end in 116 s; its longest bond reaches 1.424 mm (within the ghost cutoff
+    of 2.1 mm) and T_M/T_0 equals the one-rank 141.174963951004 to all digits."""
     root = Path(__file__).resolve().parent.parent / "validation" / "fig2c" / "runs" / "points"
     committed = json.loads(read_text(run_file(root / "n_fibres=20_friction=1_twist_turns=3.02_41654a57", RESULT_FILE)))
     b = build(load_config(overrides=FIG2C_POINT), tmp_path / "np2")
