@@ -33,6 +33,7 @@ extra:
   api_modules:
     config: the configuration (TOML, validated, SI units)
     ranges: the range of every numeric config key, with its reason
+    presets: named sets of config values (--preset paper)
     geometry: fibre packing, brushes or staple lanes, bead chains (numpy only)
     beads: bead mass, bond stiffness, t_0, timestep
     lammps_data: the LAMMPS data file

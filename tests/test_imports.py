@@ -18,7 +18,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "yarnmd"
 #: The floors, bottom first: a module imports from its own floor or below, except for the
 #: arrows in UPWARD. A new module goes on a floor here.
 LAYERS = {
-    0: ["errors", "files", "versions"],
+    0: ["errors", "files", "versions", "presets"],
     1: ["config", "ranges", "model", "fits"],
     2: ["geometry", "beads", "measure", "tension", "curves", "sizes", "twist_hold", "run_output", "manifest",
         "peaks", "testers"],

@@ -20,6 +20,16 @@ def _add_config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("config", nargs="?", help="TOML config file (default: the embedded small yarn)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override one config field, e.g. --set yarn.n_fibres=20 (repeatable)")
+    _add_preset_arg(p)
+
+
+def _add_preset_arg(p: argparse.ArgumentParser) -> None:
+    from .presets import PRESETS
+
+    p.add_argument("--preset", choices=sorted(PRESETS), default=None,
+                   help="start from a named set of values instead of the defaults; the config file and each "
+                        "--set override it (" + "; ".join(f"{n}: {p.summary}" for n, p in sorted(PRESETS.items()))
+                        + "; yarnmd config --preset NAME writes it out)")
 
 
 def add_config(sub) -> None:
@@ -39,8 +49,15 @@ def run_config(args) -> int:
     from .config import load_config
     from .sizes import check_sane
 
-    cfg = load_config(args.config, args.overrides)
+    cfg = load_config(args.config, args.overrides, preset=args.preset)
     check_sane(cfg)  # a config of in-range values whose run would be absurd is refused here too
+    if args.preset:
+        from .presets import PRESETS
+
+        preset = PRESETS[args.preset]
+        print(f"# preset {preset.name}: {preset.summary}; it sets (yarnmd/presets.py):")
+        for value, reason in preset.values:
+            print(f"#   {value}: {reason}")
     print(cfg.to_toml(), end="")
     return 0
 
@@ -58,7 +75,7 @@ def run_build(args) -> int:
     from .build import build
     from .config import load_config
 
-    cfg = load_config(args.config, args.overrides)
+    cfg = load_config(args.config, args.overrides, preset=args.preset)
     _say_size(cfg)
     b = build(cfg, args.output, template_dir=args.templates, force=args.force)
     g = b.geometry.summary()
@@ -90,6 +107,7 @@ def add_run(sub) -> None:
                         "embedded small yarn)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override one config field when building (repeatable)")
+    _add_preset_arg(p)
     p.add_argument("-o", "--output", metavar="DIR", help="build folder when building (default: yarn-<config hash>)")
     p.add_argument("--np", type=int, default=None, metavar="N",
                    help="MPI ranks, through the mpich wheel's mpiexec (default: numerics.mpi_ranks)")
@@ -111,8 +129,9 @@ def run_run(args) -> int:
         return 2
     target = Path(args.target) if args.target else None
     if target is not None and target.is_dir():
-        if args.overrides:
-            print("yarnmd: run: --set applies when building from a config, not to an existing folder",
+        if args.overrides or args.preset:
+            option = "--set" if args.overrides else "--preset"
+            print(f"yarnmd: run: {option} applies when building from a config, not to an existing folder",
                   file=sys.stderr)
             return 2
         if not (target / CONFIG_FILE).exists():
@@ -123,7 +142,7 @@ def run_run(args) -> int:
         if "YARNMD_LOCK_HELD" not in os.environ:  # said once by the launching process, not by every MPI rank
             _say_size(cfg)
     else:
-        cfg = load_config(target, args.overrides)
+        cfg = load_config(target, args.overrides, preset=args.preset)
         existing = _existing_run_folder(cfg, args.output)
         if existing:
             print(f"yarnmd: run: {existing}", file=sys.stderr)
@@ -220,7 +239,7 @@ def run_calibrate(args) -> int:
     from .calibration import calibrate_friction
     from .config import load_config
 
-    cfg = load_config(args.config, args.overrides)
+    cfg = load_config(args.config, args.overrides, preset=args.preset)
     mus = args.friction or [cfg.material.friction, cfg.protocol.twist_friction]
     print(f"bead spacing l = {cfg.yarn.bead_spacing:g} m, d = {cfg.yarn.fibre_diameter:g} m (l/d = "
           f"{cfg.yarn.bead_spacing / cfg.yarn.fibre_diameter:.3g})")

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from .errors import ConfigError, ConfigFileError
+from .presets import PRESETS
 from .ranges import RANGES, Section, check_across, toml_value
 
 # A check takes the value (already of the right type) and returns None when it is
@@ -422,9 +423,22 @@ def read_toml(path: str | Path, what: str = "config file") -> dict:
         raise ConfigFileError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 
 
-def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
-    """Read and validate a config: the file (or the defaults), then ``section.key=value`` overrides."""
-    data = read_toml(path) if path is not None else {}
+def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = (),
+                preset: str | None = None) -> Config:
+    """Read and validate a config: the defaults, replaced by the preset's values (yarnmd.presets),
+    then by the file's, then by the ``section.key=value`` overrides."""
+    data: dict = {}
+    if preset is not None:
+        if preset not in PRESETS:
+            raise ConfigError("--preset", preset, f"must be one of {', '.join(sorted(PRESETS))}")
+        for text in PRESETS[preset].overrides:
+            section, key, value = parse_override(text)
+            data.setdefault(section, {})[key] = value
+    for section, keys in (read_toml(path) if path is not None else {}).items():
+        if isinstance(keys, dict) and isinstance(data.get(section), dict):
+            data[section].update(keys)
+        else:
+            data[section] = keys
     for text in overrides:
         section, key, value = parse_override(text)
         if section in data and not isinstance(data[section], dict):

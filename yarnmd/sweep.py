@@ -60,6 +60,7 @@ class Sweep:
     base: Path | None
     fixed: tuple[str, ...]
     series: tuple  # ((extra fixed overrides, vary table), ...)
+    preset: str | None = None  # yarnmd.presets: the values the base and the overrides start from
 
     @property
     def points_dir(self) -> Path:
@@ -71,7 +72,7 @@ class Sweep:
             keys = list(vary)
             for values in itertools.product(*(vary[k] for k in keys)):
                 varied = tuple(extra) + tuple(f"{k}={_toml(v)}" for k, v in zip(keys, values))
-                cfg = load_config(self.base, self.fixed + varied)
+                cfg = load_config(self.base, self.fixed + varied, preset=self.preset)
                 label = "_".join(f"{o.split('=')[0].split('.')[-1]}={_label(o.split('=', 1)[1])}" for o in varied)
                 name = f"{label}_{config_hash(cfg)[:8]}" if label else config_hash(cfg)[:8]
                 # a point named in two series is one point (same config, same folder)
@@ -124,8 +125,8 @@ def load_sweep(path: str | Path) -> Sweep:
             raise ConfigError(key, data[key], "unknown section of a sweep file; allowed: sweep, vary, series")
     head = data.get("sweep", {})
     for key in head:
-        if key not in ("root", "base", "set"):
-            raise ConfigError(f"sweep.{key}", head[key], "unknown key; allowed keys: base, root, set")
+        if key not in ("root", "base", "preset", "set"):
+            raise ConfigError(f"sweep.{key}", head[key], "unknown key; allowed keys: base, preset, root, set")
     if "series" in data and "vary" in data:
         raise ConfigError("vary", data["vary"], "cannot stand beside [[series]]; put it in a series")
     series = []
@@ -142,7 +143,8 @@ def load_sweep(path: str | Path) -> Sweep:
         series.append((tuple(_string_list(entry.get("set", []), f"{where}.set")), vary))
     base = (path.parent / head["base"]) if "base" in head else None
     sweep = Sweep(path=path, root=path.parent / head.get("root", "sweep-runs"), base=base,
-                  fixed=tuple(_string_list(head.get("set", []), "sweep.set")), series=tuple(series))
+                  fixed=tuple(_string_list(head.get("set", []), "sweep.set")), series=tuple(series),
+                  preset=head.get("preset"))
     sweep.points()  # validate every point now
     return sweep
 

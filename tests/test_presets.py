@@ -1,0 +1,82 @@
+"""``--preset``: a named set of values replacing defaults, overridden by the file and by --set."""
+
+import tomllib
+
+import pytest
+
+from yarnmd.build import config_hash
+from yarnmd.cli import main
+from yarnmd.config import load_config, parse_override
+from yarnmd.errors import ConfigError
+from yarnmd.presets import PRESETS
+from yarnmd.sweep import load_sweep
+
+
+def preset_value(cfg, text):
+    section, key, value = parse_override(text)
+    return getattr(getattr(cfg, section), key), value
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_a_preset_sets_each_of_its_values_and_only_those(name):
+    cfg, default = load_config(preset=name), load_config()
+    changed = {f"{s}.{k}" for s, keys in cfg.to_dict().items() for k, v in keys.items() if default.to_dict()[s][k] != v}
+    named = {text.split("=")[0] for text in PRESETS[name].overrides}
+    assert changed <= named and changed  # a preset value equal to the default changes nothing
+    for text in PRESETS[name].overrides:
+        got, wanted = preset_value(cfg, text)
+        assert got == pytest.approx(wanted) if isinstance(wanted, float) else got == wanted, text
+
+
+def test_config_preset_writes_the_whole_config_it_gives_with_each_reason(capsys):
+    assert main(["config", "--preset", "paper"]) == 0
+    out = capsys.readouterr().out
+    for value, reason in PRESETS["paper"].values:
+        assert f"#   {value}: {reason}\n" in out
+    assert load_config_text(out) == load_config(preset="paper")
+
+
+def load_config_text(text):
+    from yarnmd.config import Config
+
+    return Config.from_dict(tomllib.loads(text))
+
+
+def test_set_and_a_config_file_override_the_preset(tmp_path):
+    over = load_config(overrides=["yarn.bead_spacing=5e-4"], preset="paper")
+    assert over.yarn.bead_spacing == 5e-4 and over.protocol.prestrain == 1e-4
+    file = tmp_path / "my.toml"
+    file.write_text("[protocol]\nprestrain = 1e-3\n")
+    mine = load_config(file, preset="paper")
+    assert mine.protocol.prestrain == 1e-3 and mine.yarn.bead_spacing == 2.5e-4  # key by key
+    assert mine.protocol.loading_schedule == "holds"
+
+
+def test_the_folder_of_a_preset_is_named_by_its_values_not_by_the_preset():
+    spelled = load_config(overrides=PRESETS["paper"].overrides)
+    assert config_hash(load_config(preset="paper")) == config_hash(spelled)
+
+
+def test_an_unknown_preset_is_refused_in_one_line(capsys):
+    with pytest.raises(ConfigError, match=r"--preset = 'nope'.*must be one of paper"):
+        load_config(preset="nope")
+    with pytest.raises(SystemExit):
+        main(["build", "--preset", "nope"])
+    assert "invalid choice: 'nope' (choose from 'paper')" in capsys.readouterr().err
+
+
+def test_run_refuses_a_preset_on_an_existing_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["build", "-o", "b", "--set", "yarn.n_fibres=4", "--set", "yarn.length_over_radius=20"]) == 0
+    capsys.readouterr()
+    assert main(["run", "b", "--preset", "paper"]) == 2
+    assert capsys.readouterr().err == "yarnmd: run: --preset applies when building from a config, not to an existing folder\n"
+
+
+def test_a_sweep_starts_from_its_preset(tmp_path):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[sweep]\npreset = "paper"\nset = ["yarn.n_fibres=4"]\n'
+                     '[vary]\n"protocol.twist_turns" = [0, 1]\n')
+    points = load_sweep(sweep).points()
+    assert [p.config.protocol.prestrain for p in points] == [1e-4, 1e-4]
+    assert [p.config.yarn.bead_spacing for p in points] == [2.5e-4, 2.5e-4]

@@ -1,0 +1,49 @@
+"""Named sets of config values, taken with ``--preset NAME`` by ``yarnmd config``, ``build`` and
+``run`` (and ``load_config(preset=NAME)``).
+
+A preset replaces some defaults; a config file and then each ``--set`` override it, key by key.
+``yarnmd config --preset NAME`` writes the whole config it gives. The preset's name is not kept:
+a build folder's config.toml holds every value, so its hash and folder name are those of the
+values themselves.
+
+``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
+prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
+supports so far. The study is not finished: the contact stiffness, the spacings below d/4 and
+the rate are still being measured, and each value below says what it rests on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Preset:
+    """``values``: ``section.key=value`` overrides (TOML values), in order, each with its reason."""
+
+    name: str
+    summary: str
+    values: tuple[tuple[str, str], ...]
+
+    @property
+    def overrides(self) -> list[str]:
+        return [value for value, _ in self.values]
+
+
+PAPER = Preset(
+    name="paper",
+    summary="the paper's fig. 2(c) yarn with the numerical choices issue 23's study supports so far",
+    values=(
+        ("yarn.length_over_radius=60", "the paper's fig. 2(c) (every fig2c series)"),
+        ("protocol.prestrain=1e-4", "the paper's t_0 (fig2c used 1e-3; there the pulled fibres strain "
+                                    "16 to 29 % at t_M at N >= 40, which bends ln(H) by itself)"),
+        ("yarn.bead_spacing=2.5e-4", "l = d/4: at mu_m = 0.5, 3.02 turns, d/4 takes ln 8 % below d/2 at "
+                                     "N = 20 and 4 % at N = 40 (docs/results.md); d/8 not yet measured"),
+        ("protocol.twist_hold=\"grips\"", "the twist held under load, as in the experiments' jaws"),
+        ("protocol.loading_schedule=\"holds\"", "a t_M free of the loading rate: the largest tension under "
+                                                "which the yarn comes to rest (the probe's t_M falls by "
+                                                "0.12 to 0.26 in ln per halving of its rate)"),
+    ),
+)
+
+PRESETS: dict[str, Preset] = {p.name: p for p in (PAPER,)}
