@@ -74,3 +74,16 @@ def test_ranks_die_with_their_run_and_hold_the_lock_until_then(tmp_path, sig):
         err = parent.stderr.read()
         assert err.count("\n") == 1 and f"stopped by {sig.name}; its ranks were stopped too; resume it" in err, err
         assert parent.returncode == 128 + sig
+
+
+def test_ranks_that_exit_without_a_word_are_reported_with_where_the_folder_stopped(tmp_path):
+    # one run in 13 of test_two_mpi_ranks_agree_with_one ended "exit status 0" alone: the ranks
+    # exited 0 and said nothing; the message now tells what the folder holds
+    from yarnmd.mpi import folder_account
+
+    assert folder_account(tmp_path) == "result.json absent, stages done: none, no log.lammps"
+    (tmp_path / "state.json").write_text('{"order": ["stretch", "twist"], "stages": {}}')
+    (tmp_path / "log.lammps").write_text("Loop time of 0.07 on 2 procs\n\n")
+    (tmp_path / "result.json").write_text('{"status": "running"}')
+    assert folder_account(tmp_path) == ("result.json status 'running', stages done: stretch, twist, "
+                                        "last line of log.lammps: 'Loop time of 0.07 on 2 procs'")

@@ -10,6 +10,7 @@ launcher then exits as a process killed by that signal would (143, 130).
 
 from __future__ import annotations
 
+import collections
 import os
 import signal
 import subprocess
@@ -18,7 +19,7 @@ import threading
 import time
 from pathlib import Path
 
-from .run_folder import RESULT_FILE, FolderLock, RunFolderError, read_json_object
+from .run_folder import RESULT_FILE, STATE_FILE, FolderLock, RunFolderError, read_json_object
 
 #: Set in the ranks' environment to the run folder whose lock the launcher holds.
 LOCK_HELD = "YARNMD_LOCK_HELD"
@@ -96,7 +97,7 @@ def run_mpi(directory: Path, quiet: bool, ranks: int, lock: FolderLock) -> dict:
 
     main_thread = threading.current_thread() is threading.main_thread()  # signal handlers live there only
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGINT)} if main_thread else {}
-    said = []
+    said, other = [], collections.deque(maxlen=3)  # the ranks' own lines, and the last others
     try:
         if proc.stderr is not None:
             for line in proc.stderr:
@@ -105,6 +106,8 @@ def run_mpi(directory: Path, quiet: bool, ranks: int, lock: FolderLock) -> dict:
                 elif not quiet:  # rank 0's progress lines
                     sys.stderr.write(line)
                     sys.stderr.flush()
+                elif line.strip():
+                    other.append(line.strip()[:200])
         proc.wait()
     except Stopped:
         stop_group(proc)
@@ -116,9 +119,26 @@ def run_mpi(directory: Path, quiet: bool, ranks: int, lock: FolderLock) -> dict:
     result = read_json_object(result_file) if result_file.exists() else {}
     if proc.returncode != 0 or result.get("status") != "done":
         cause = (said[-1].removeprefix("yarnmd: ") if said else None) or result.get("error") \
-            or f"exit status {proc.returncode}"
+            or f"exit status {proc.returncode}; {folder_account(directory)}" \
+            + (f"; the ranks' last lines: {' | '.join(other)}" if other else "")
         raise RunFolderError(f"run on {ranks} MPI ranks failed: {cause}")
     return result
+
+
+def folder_account(directory: Path) -> str:
+    """What a folder holds after ranks that said nothing: result.json's status, the stages
+    state.json has done, and the last line of log.lammps (to tell where a run stopped)."""
+    result_file, state_file, log = directory / RESULT_FILE, directory / STATE_FILE, directory / "log.lammps"
+    try:
+        status = read_json_object(result_file).get("status") if result_file.exists() else None
+        done = read_json_object(state_file).get("order", []) if state_file.exists() else []
+        lines = log.read_text(errors="replace").splitlines() if log.exists() else []
+    except (OSError, RunFolderError) as exc:
+        return f"the folder could not be read ({exc})"
+    last = next((line.strip() for line in reversed(lines) if line.strip()), None)
+    where = f"last line of log.lammps: {last[:120]!r}" if last else "no log.lammps"
+    return (f"result.json {'status ' + repr(status) if status else 'absent'}, "
+            f"stages done: {', '.join(done) or 'none'}, {where}")
 
 
 def stop_group(proc) -> None:
