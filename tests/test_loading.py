@@ -275,6 +275,32 @@ def test_a_yarn_that_slows_down_under_a_held_tension_rests_and_one_that_keeps_it
     assert stage.schedule.results()["holds_bracket_ln_t"] == [0.0, 0.03125]
 
 
+def test_a_slide_on_a_long_step_is_loaded_again_from_the_largest_rest_before_it_bounds_t_M():
+    # measured at N = 20, mu_m = 0.5, 3.7 and 4.27 turns: a step from ln t = 1.75 to 3.75 slid,
+    # every later hold rested up to 3.72, and the bracket [3.72, 3.75] rested on that one slide.
+    # Here a yarn of capacity 5 that a step of 2 or more in ln t kicks into sliding above 3.5.
+    class Kicked(CapacityYarn):
+        def slip_speed(self, ln_t, time=0.0):
+            h = stage.schedule
+            kick = h.target - h.ramp_ln >= 2.0 and ln_t >= 3.5
+            return super().slip_speed(ln_t) + (1.0 if kick else 0.0)
+
+    stage = FakeStage(Holds(), Kicked(5.0))
+    sim = fake_sim()
+    stage.setup(sim)
+    while not stage.advance(sim):
+        pass
+    r = stage.schedule.results()
+    lo, hi = r["holds_bracket_ln_t"]
+    assert lo <= 5.0 <= hi and hi - lo <= 0.05
+    kicked = next(h for h in r["holds"] if h["outcome"] == "slides")
+    assert (kicked["from_ln_t"], kicked["ln_t"]) == (1.75, 3.75)
+    again = [h for h in r["holds"] if h["ln_t"] == 3.75]
+    assert [h["outcome"] for h in again] == ["slides", "rests"] and again[1]["from_ln_t"] == pytest.approx(3.71875)
+    last = r["holds"][-1]
+    assert last["outcome"] == "slides" and last["from_ln_t"] == lo and last["ln_t"] == hi
+
+
 def test_a_hold_ends_at_the_chunk_end_nearest_its_hold_time_when_chunks_are_a_little_short():
     # the default yarn (L/R = 40, l = d/2): a chunk is 333 whole steps of (L/c) / 666.67,
     # 0.4995 L/c, so 40 chunks make 19.98 L/c; a 20 L/c hold ends there, not at 41 chunks
@@ -395,12 +421,14 @@ def test_holds_of_an_untwisted_yarn_bracket_t_0(tiny):
 
 @pytest.mark.lammps
 def test_holds_twice_as_long_give_the_same_bracket_and_it_is_where_the_rate_goes_to_zero(tiny):
-    # measured: [0.90625, 0.9375] at both hold times; constant rates 0.02 and 0.01 give 0.9995
-    # and 0.9545, whose straight line in the rate reaches 0.9096 at zero rate
+    # measured: [0.9375, 0.9875] at 10 L/c (a slide at 0.9375 on a step from 0.875, half the
+    # fibres moving, did not come again on a step from 0.90625) and [0.90625, 0.9375] at 20 L/c;
+    # the midpoints differ by 0.04, within the tolerance of 0.05; constant rates 0.02
+    # and 0.01 give 0.9995 and 0.9545, whose straight line in the rate reaches 0.9096 at zero rate
     short = tiny(1, "protocol.loading_schedule=holds", "protocol.hold_time=10")
     long = tiny(1, "protocol.loading_schedule=holds", "protocol.hold_time=20")
     (lo, hi), (lo2, hi2) = _bracket(short), _bracket(long)
-    assert hi - lo <= 0.05 and hi2 - lo2 <= 0.05
+    assert hi - lo <= 0.05 + 1e-12 and hi2 - lo2 <= 0.05 + 1e-12  # the schedule's own rounding
     assert abs((lo + hi) / 2 - (lo2 + hi2) / 2) <= max(hi - lo, hi2 - lo2)
     fast = tiny(1, "protocol.loading_schedule=constant")["ln_T_M_over_T0"]
     slow = tiny(1, "protocol.loading_schedule=constant", "protocol.loading_rate=0.01")["ln_T_M_over_T0"]

@@ -299,7 +299,12 @@ class Holds(LoadingSchedule):
 
     The targets: HOLD_FIRST_STEP above t_0, then steps doubling above the last rest until a
     hold slides; then bisection in ln t between the largest tension that rested (lo) and the
-    smallest that slid (hi), until hi - lo <= ``hold_ln_tolerance``. A hold that rests goes on
+    smallest that slid (hi), until hi - lo <= ``hold_ln_tolerance`` and the slide at hi came on
+    a hold loaded from lo. A slide on a longer step (from further below) is loaded again from
+    lo to hi once they are close: a large step can make a yarn slip where a small one does not
+    (at N = 20, 3.7 and 4.27 turns, a step from ln t = 1.75 to 3.75 slid, and every later hold
+    rested up to 3.72); if it rests, the holds step up from there again, by the tolerance,
+    doubling. A hold that rests goes on
     from where it rested (the yarn has seen only tensions under which it rests); after one
     that slid, the run restarts from the restart file of the last rested state. Then
     t_M = t_0 exp((lo + hi) / 2), within [t_0 e^lo, t_0 e^hi]: result.json gives the bracket
@@ -317,6 +322,7 @@ class Holds(LoadingSchedule):
         self.hold_time, self.tolerance = p.hold_time, p.hold_ln_tolerance
         self.phase, self.rate = "hold", 0.0
         self.lo, self.hi, self.step_ln = 0.0, None, HOLD_FIRST_STEP
+        self.hi_from = None  # the ln t that the hold which slid at hi was loaded from
         self.holds: list[dict] = []  # each hold: its ln t, rests or slides, how long, moved fraction
         self.start_hold(HOLD_FIRST_STEP, sim.engine.time)
 
@@ -365,25 +371,33 @@ class Holds(LoadingSchedule):
         if not slid and held < self.hold_time:
             return False
         slid = slid or moving >= 0.5
-        self.holds.append({"ln_t": self.target, "outcome": "slides" if slid else "rests",
+        self.holds.append({"ln_t": self.target, "from_ln_t": self.ramp_ln, "outcome": "slides" if slid else "rests",
                            "transits": (sim.engine.time - self.ramp_time) / sim.beads.transit_time,
                            "moving_fraction": moving, "run_fraction": run,
                            "median_last_quarter_over_d": float(np.median(last)) / d,
                            "median_third_quarter_over_d": float(np.median(before)) / d})
         if slid:
-            self.hi = self.target
+            self.hi, self.hi_from = self.target, self.ramp_ln
         else:
             self.lo = self.target
-            if self.hi is None:
+            if self.hi is not None and self.lo >= self.hi - 1e-12:
+                # loaded from just below, the yarn rests where a longer step slid: that slide
+                # was the step's, so the holds step up again from here, by the tolerance
+                self.hi, self.step_ln = None, self.tolerance
+            elif self.hi is None:
                 self.step_ln *= 2
-        if self.hi is not None and self.hi - self.lo <= self.tolerance + 1e-12:
+        close = self.hi is not None and self.hi - self.lo <= self.tolerance + 1e-12
+        if close and self.hi_from >= self.lo - 1e-12:  # it slid when loaded from the largest rest
             stage.t_M = sim.beads.stretching_tension * math.exp(0.5 * (self.lo + self.hi))
             return True
         cap = math.log(p.max_tension_ratio)
         if self.hi is None and self.lo >= cap:
             raise StageError(f"stage separate: the yarn rests under t/t0 = {math.exp(self.lo):.4g} "
                              f"(protocol.max_tension_ratio = {p.max_tension_ratio:g}); no hold slid")
-        target = min(self.lo + self.step_ln, cap) if self.hi is None else 0.5 * (self.lo + self.hi)
+        if self.hi is None:
+            target = min(self.lo + self.step_ln, cap)
+        else:  # bisect; once close, load hi again from the largest rest, to confirm its slide
+            target = self.hi if close else 0.5 * (self.lo + self.hi)
         if slid:  # back to the last state that rested
             self.start_hold(target, self.rested["time"])
             stage.restart_from(sim, self.rested)
