@@ -17,7 +17,8 @@ object per way of loading, as HOOMD hands its ``variant`` objects to its operati
 The three ramps measure a t_M that moves with the rate (each halving of loading_rate lowers
 ln(t_M / t_0) by 0.12 to 0.26: the sliding threshold scales with the rate); the holds do not.
 On the default yarn (N = 20, L/R = 40, 2 turns) the holds bracket ln(t_M / t_0) in [2.094,
-2.125] where the probe at 0.02 per L/c gives 2.428, for 3.2 times its separation steps.
+2.125] where the probe at 0.02 per L/c gives 2.428, for 3.5 times its separation steps
+(validation/run_checks/readme_runs/default_yarn_holds).
 
 A schedule talks to its stage through: ``stage.separated(sim, row, speed[, factor])``,
 ``stage.check_cap(sim, row)``, ``stage.snapshot(sim, name)``, ``stage.restart_from(sim, snap)``,
