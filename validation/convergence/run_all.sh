@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Run the convergence sweeps of issue 23 in order of priority; each resumes where it stopped.
-#   nice -n 15 bash validation/convergence/run_all.sh
+# Run the convergence sweeps of issue 23 in the order of queue.txt (one sweep name a line,
+# read afresh before each sweep, so the queue can change while this runs); each sweep resumes
+# where it stopped.   nice -n 10 bash validation/convergence/run_all.sh
 cd "$(dirname "$0")/../.."
-for s in seeds_n20 modulus holds rate spacing seeds_n40 prestrain; do
+i=1
+while s=$(sed -n "${i}p" validation/convergence/queue.txt); [ -n "$s" ]; do
   snakemake -s workflows/Snakefile --config sweep=validation/convergence/sweep_$s.toml \
     --cores 2 --keep-going --quiet > validation/convergence/runs_$s.log 2>&1
+  i=$((i + 1))
 done
