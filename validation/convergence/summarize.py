@@ -5,8 +5,9 @@ l = d/2, prestrain 1e-3, contact modulus 1e9 Pa, grips, the probe schedule at 0.
 L/R = 60). Each sweep_*.toml here changes one of these. For each setting this writes its
 points (table.md), fits of ln(T_M/T_0) against H = mu_m theta^2 R / L (fig. 2(c)'s axis, theta
 and R measured after the twist) through the origin and with a free intercept
-(fits.md), the change of ln from the base point of the same twist (changes.md), and one
-figure (fig_convergence.png) of ln against H for every setting.
+(fits.md), the change of ln from the base point of the same twist (changes.md), ln under
+each loading rate and the holds (rates.md), and one figure (fig_convergence.png) of ln
+against H for every setting.
 
     python validation/convergence/summarize.py
 """
@@ -52,10 +53,15 @@ def point_row(folder: Path, setting: str) -> dict | None:
             "point": folder.name}
 
 
+#: fig. 2(c)'s runs of the base series at half the rate, 0.01 per L/c (the rate's first step)
+HALF_RATE = {20: "n_fibres=20_loading_rate=0.01_friction=0.5_twist_turns=*", 40: "n_fibres=40_loading_rate=0.01_friction=0.5_twist_turns=*"}
+
+
 def load_points() -> pd.DataFrame:
     rows = []
     for n, names in BASE.items():
         rows += [point_row(FIG2C / name, "base") for name in names]
+        rows += [point_row(folder, "loading_rate=0.01") for folder in sorted(FIG2C.glob(HALF_RATE[n]))]
     for folder in sorted((HERE / "runs" / "points").glob("*")):
         rows.append(point_row(folder, setting_of(folder.name)))
     return pd.DataFrame([r for r in rows if r is not None])
@@ -111,9 +117,36 @@ def main() -> None:
             b = base.loc[(r.N, r.turns)]
             out.write(f"| {r.N} | {r.setting} | {r.turns} | {b['H']:.3f} | {r.H:.3f} | {b['ln']:.3f} | {r.ln:.3f} | "
                       f"{r.ln - b['ln']:+.3f} | {(r.ln - b['ln']) / b['ln']:+.1%} |\n")
+    write_rates(df)
     df.to_csv(HERE / "points.csv", index=False, float_format="%.6g")
     fit_table.to_csv(HERE / "fits.csv", index=False, float_format="%.6g")
     plot(df, fit_table)
+
+
+#: the loading of each rate column: the probe's quasi-static rate (per L/c) or the holds' time (L/c)
+RATE_COLUMNS = {"base": "probe 0.02", "loading_rate=0.01": "probe 0.01", "loading_rate=0.005": "probe 0.005",
+                "loading_schedule=holds": "holds 20 L/c", "loading_schedule=holds_hold_time=40": "holds 40 L/c"}
+
+
+def write_rates(df: pd.DataFrame) -> None:
+    """rates.md: ln(T_M/T_0) of each point at every loading it ran with, and the probe's rates
+    extrapolated to zero along the straight line through the two slowest."""
+    sub = df[df["setting"].isin(RATE_COLUMNS)]
+    table = sub.pivot_table(index=["N", "turns"], columns="setting", values="ln")
+    h = sub[sub["setting"] == "base"].set_index(["N", "turns"])["H"]
+    rates = {"base": 0.02, "loading_rate=0.01": 0.01, "loading_rate=0.005": 0.005}
+    with open(HERE / "rates.md", "w") as out:
+        out.write("ln(T_M/T_0) of each point under each loading (N, mu_m = 0.5, seed 1); 'to zero': the probe's "
+                  "two slowest rates extrapolated linearly in the rate to 0.\n\n")
+        cols = [c for c in RATE_COLUMNS if c in table.columns]
+        out.write("| N | turns | H | " + " | ".join(RATE_COLUMNS[c] for c in cols) + " | probe to zero |\n")
+        out.write("|---" * (4 + len(cols)) + "|\n")
+        for (n, turns), row in table.iterrows():
+            probe = sorted((rates[c], row[c]) for c in rates if c in row and not np.isnan(row[c]))
+            zero = probe[0][1] - probe[0][0] * (probe[1][1] - probe[0][1]) / (probe[1][0] - probe[0][0]) \
+                if len(probe) >= 2 else float("nan")
+            out.write(f"| {n} | {turns} | {h.get((n, turns), float('nan')):.3f} | "
+                      + " | ".join(fmt(row.get(c)) for c in cols) + f" | {fmt(zero)} |\n")
 
 
 def plot(df: pd.DataFrame, fit_table: pd.DataFrame) -> None:
