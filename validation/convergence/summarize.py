@@ -128,6 +128,10 @@ RATE_COLUMNS = {"base": "probe 0.02", "loading_rate=0.01": "probe 0.01", "loadin
                 "loading_schedule=holds": "holds 20 L/c", "loading_schedule=holds_hold_time=40": "holds 40 L/c"}
 
 
+#: the holds columns, the longest first
+HOLDS_LONGEST_FIRST = ("loading_schedule=holds_hold_time=40", "loading_schedule=holds")
+
+
 def write_rates(df: pd.DataFrame) -> None:
     """rates.md: ln(T_M/T_0) of each point at every loading it ran with, and the probe's rates
     extrapolated to zero along the straight line through the two slowest."""
@@ -147,6 +151,17 @@ def write_rates(df: pd.DataFrame) -> None:
                 if len(probe) >= 2 else float("nan")
             out.write(f"| {n} | {turns} | {h.get((n, turns), float('nan')):.3f} | "
                       + " | ".join(fmt(row.get(c)) for c in cols) + f" | {fmt(zero)} |\n")
+        out.write("\nThe rate-free series of each N: at each twist the longest holds that ran; fits of ln against H.\n\n"
+                  "| N | points | alpha (through 0) | slope (free) | intercept (free) |\n|---|---|---|---|---|\n")
+        for n, g in table.groupby(level="N"):
+            longest = [next((row[c] for c in HOLDS_LONGEST_FIRST if c in row and not np.isnan(row[c])), np.nan)
+                       for _, row in g.iterrows()]
+            x = np.array([h.get(key, np.nan) for key in g.index])
+            ok = ~np.isnan(np.array(longest)) & ~np.isnan(x)
+            if ok.sum() >= 2:
+                f = fits(x[ok], np.array(longest)[ok])
+                out.write(f"| {n} | {f['points']} | {fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
+                          f"{fmt(f['intercept'], f['intercept_se'])} |\n")
 
 
 def plot(df: pd.DataFrame, fit_table: pd.DataFrame) -> None:
