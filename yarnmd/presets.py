@@ -43,6 +43,9 @@ PAPER = Preset(
         ("protocol.loading_schedule=\"holds\"", "a t_M free of the loading rate: the largest tension under "
                                                 "which the yarn comes to rest (the probe's t_M falls by "
                                                 "0.12 to 0.26 in ln per halving of its rate)"),
+        ("protocol.hold_time=40", "at N = 20, H = 5.06 holds of 40 L/c give ln 4.616, the probe's rates "
+                                  "extrapolated to zero 4.615, holds of 20 L/c 4.475 "
+                                  "(validation/convergence/rates.md)"),
     ),
 )
 
