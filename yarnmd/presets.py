@@ -8,8 +8,10 @@ values themselves.
 
 ``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
 prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
-supports so far. The study is not finished: the contact stiffness, the spacings below d/4 and
-the rate are still being measured, and each value below says what it rests on.
+supports so far. The study is not finished: the spacings d/3 and d/8, prestrain 1e-4 beside
+1e-3 in the same protocol, and the seeds at N = 40 are still being measured (the contact
+modulus, x0.25 and x4 at N = 20, moved ln by about a seed's scatter and stays at 1e9 Pa); each
+value below says what it rests on.
 """
 
 from __future__ import annotations
