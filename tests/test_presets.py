@@ -80,3 +80,10 @@ def test_a_sweep_starts_from_its_preset(tmp_path):
     points = load_sweep(sweep).points()
     assert [p.config.protocol.prestrain for p in points] == [1e-4, 1e-4]
     assert [p.config.yarn.bead_spacing for p in points] == [2.5e-4, 2.5e-4]
+
+
+def test_a_sweep_with_an_unknown_preset_is_refused_naming_its_field(tmp_path):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[sweep]\npreset = "nope"\n[vary]\n"protocol.twist_turns" = [0, 1]\n')
+    with pytest.raises(ConfigError, match=r"^config: sweep.preset = 'nope': must be one of paper$"):
+        load_sweep(sweep)

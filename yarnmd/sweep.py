@@ -42,6 +42,7 @@ from pathlib import Path
 from .build import build, config_hash
 from .config import Config, load_config, parse_override, read_toml
 from .errors import ConfigError, YarnmdError
+from .presets import PRESETS
 
 
 @dataclass(frozen=True)
@@ -127,6 +128,9 @@ def load_sweep(path: str | Path) -> Sweep:
     for key in head:
         if key not in ("root", "base", "preset", "set"):
             raise ConfigError(f"sweep.{key}", head[key], "unknown key; allowed keys: base, preset, root, set")
+    preset = head.get("preset")
+    if preset is not None and preset not in PRESETS:
+        raise ConfigError("sweep.preset", preset, f"must be one of {', '.join(sorted(PRESETS))}")
     if "series" in data and "vary" in data:
         raise ConfigError("vary", data["vary"], "cannot stand beside [[series]]; put it in a series")
     series = []
@@ -144,7 +148,7 @@ def load_sweep(path: str | Path) -> Sweep:
     base = (path.parent / head["base"]) if "base" in head else None
     sweep = Sweep(path=path, root=path.parent / head.get("root", "sweep-runs"), base=base,
                   fixed=tuple(_string_list(head.get("set", []), "sweep.set")), series=tuple(series),
-                  preset=head.get("preset"))
+                  preset=preset)
     sweep.points()  # validate every point now
     return sweep
 
