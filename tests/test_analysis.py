@@ -148,6 +148,12 @@ def test_analyze_command_writes_table_fit_figures_report_and_lists_what_it_skipp
         assert f"{name}: {why}" in proc.stderr
     table = pd.read_csv(out / "results.csv")
     assert len(table) == 2
+    # the runs named by their paths from the analysis folder (the command was given absolute ones),
+    # so a committed analysis reads the same on every clone
+    assert sorted(table["run"]) == ["../runs/straight", "../runs/twisted"]
+    skipped = json.loads((out / "fit.json").read_text())["skipped"]
+    assert sorted(s["run"] for s in skipped) == ["../runs/failed", "../runs/lost", "../runs/unfinished"]
+    assert "- skipped ../runs/lost: " in (out / "report.md").read_text()
     for fig in ("fig1d_histories", "fig1e_peak_vs_twist", "fig2a_ln_vs_gamma2", "fig2c_collapse", "fig2g_yarn",
                 "eq5_tension_exponents"):
         assert (out / f"{fig}.png").stat().st_size > 1000 and (out / f"{fig}.pdf").exists()

@@ -136,3 +136,23 @@ def gzip_text(path: Path) -> str:
     import gzip
 
     return gzip.decompress(path.read_bytes()).decode()
+
+
+def test_every_committed_analysis_names_its_runs_by_paths_that_resolve_on_any_clone():
+    # yarnmd analyze writes each run's path relative to its output folder; an absolute path of the
+    # machine that ran it (as /work/main/... once was) names nothing on another clone
+    tables = [ROOT / f for f in committed() if f.endswith("results.csv")]
+    checked = 0
+    for table in tables:
+        with open(table) as f:
+            header = f.readline().rstrip("\n").split(",")
+            if header[0] != "run":
+                continue
+            for line in f:
+                run = line.split(",", 1)[0]
+                assert not Path(run).is_absolute() and (table.parent / run / "config.toml").exists(), (table, run)
+                checked += 1
+    assert checked > 200
+    for path in committed():
+        if path.endswith((".json", ".md", ".csv")):
+            assert "/work/main" not in (ROOT / path).read_text(errors="replace"), path

@@ -10,6 +10,7 @@ not the other way round: they compute, this module writes.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from .analysis import PAPER_ALPHA, NothingAnalysed, shown_twist
@@ -38,8 +39,9 @@ def markdown_table(table) -> str:
     return "\n".join(lines)
 
 
-def summary_lines(analysis) -> list[str]:
-    """The lines the CLI prints and the report opens with."""
+def summary_lines(analysis, folder: Path | None = None) -> list[str]:
+    """The lines the CLI prints and the report opens with (the report, in ``folder``, names the
+    skipped runs by their paths relative to it)."""
     fit = analysis.fit
     lines = []
     if fit is not None:
@@ -52,22 +54,31 @@ def summary_lines(analysis) -> list[str]:
         lines.append(f"staple yarns ({len(staple)} runs): ln(T_M / N t_0) - ln A(H) of eq. 7b: rms "
                      f"{float((residual ** 2).mean() ** 0.5):.3f}, from {residual.min():+.3f} to {residual.max():+.3f}")
     for run, why in analysis.skipped:
-        lines.append(f"skipped {run}: {why}")
+        lines.append(f"skipped {run if folder is None else relative_to_folder(run, folder)}: {why}")
     return lines
+
+
+def relative_to_folder(run: str | Path, out: Path) -> str:
+    """``run`` as a path relative to the folder ``out`` (as ``../runs/points/x``), so that an
+    analysis written into a repository names its runs the same on every clone."""
+    return os.path.relpath(Path(run).absolute(), out.absolute())
 
 
 def write_analysis(analysis, out: str | Path, figures: bool = True) -> Path:
     """results.csv, fit.json, the figures and report.md of ``analysis`` (an
     :class:`yarnmd.analysis.Analysis` after ``compute()``) into the folder ``out``; returns the
-    report's path. Raises :class:`yarnmd.analysis.NothingAnalysed`, writing nothing, when no
+    report's path. results.csv and fit.json name each run by its path relative to ``out``.
+    Raises :class:`yarnmd.analysis.NothingAnalysed`, writing nothing, when no
     run was analysed, so a bad pattern does not overwrite a good analysis."""
     if not analysis.rows:
         raise NothingAnalysed(analysis.skipped)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "results.csv", analysis.table.to_csv(index=False, float_format="%.6g"))
+    table = analysis.table.assign(run=[relative_to_folder(run, out) for run in analysis.table["run"]])
+    atomic_write_text(out / "results.csv", table.to_csv(index=False, float_format="%.6g"))
     atomic_write_json(out / "fit.json", {"fit": analysis.fit.as_dict() if analysis.fit else None,
-                                         "skipped": [{"run": r, "reason": why} for r, why in analysis.skipped]})
+                                         "skipped": [{"run": relative_to_folder(r, out), "reason": why}
+                                                     for r, why in analysis.skipped]})
     made = []
     if figures:
         from . import plots
@@ -79,7 +90,7 @@ def write_analysis(analysis, out: str | Path, figures: bool = True) -> Path:
 def write_report(analysis, out: Path, figures: list[Path]) -> Path:
     """report.md of ``analysis`` into ``out``, linking the PNG ``figures``; returns its path."""
     parts = ["# yarnmd analysis", ""]
-    parts += [f"- {line}" for line in summary_lines(analysis)] + [""]
+    parts += [f"- {line}" for line in summary_lines(analysis, out)] + [""]
     fit = analysis.fit
     if analysis.rows:
         parts += ["## Runs", "", markdown_table(shown_twist(analysis.table)), "",

@@ -18,7 +18,7 @@ import numpy as np
 
 from yarnmd import campaign
 from yarnmd.analysis import PAPER_ALPHA, fit_twist_law
-from yarnmd.report import write_analysis
+from yarnmd.report import relative_to_folder, write_analysis
 
 HERE = Path(__file__).resolve().parent
 
@@ -57,7 +57,7 @@ def main():
                "N_spread": (max(by_n.values()) - min(by_n.values())) / np.mean(list(by_n.values()))
                if len(by_n) >= 2 else None,
                "N20_vs_N40": n20_vs_n40,
-               "length_scaling": slopes, "skipped": [{"run": r, "reason": w} for r, w in a.skipped],
+               "length_scaling": slopes, "skipped": [{"run": relative_to_folder(r, HERE), "reason": w} for r, w in a.skipped],
                "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     print(json.dumps(summary, indent=2, default=float))

@@ -26,7 +26,7 @@ import pandas as pd
 
 from yarnmd import campaign
 from yarnmd.analysis import PAPER_ALPHA, fit_twist_law
-from yarnmd.report import write_analysis
+from yarnmd.report import relative_to_folder, write_analysis
 
 HERE = Path(__file__).resolve().parent
 BASE_RATE = 0.02  # per L/c
@@ -185,7 +185,7 @@ def main():
                "probe_checks": probe_checks,
                "ramp_checks": ramp_checks, "n_trend": n_trend,
                "n_trend_common_rate": n_trend_common_rate, "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
-               "skipped": [{"run": r, "reason": w} for r, w in a.skipped], "points_done": len(table)}
+               "skipped": [{"run": relative_to_folder(r, HERE), "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | "
              "rms vs eq. 6b | mu of eq. 5 (sliding half) / mu_m | corr(r, slip) |",
