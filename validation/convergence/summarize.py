@@ -6,7 +6,8 @@ L/R = 60). Each sweep_*.toml here changes one of these. For each setting this wr
 points (table.md), fits of ln(T_M/T_0) against H = mu_m theta^2 R / L (fig. 2(c)'s axis, theta
 and R measured after the twist) through the origin and with a free intercept
 (fits.md), the change of ln from the base point of the same twist (changes.md), ln under
-each loading rate and the holds (rates.md), and one figure (fig_convergence.png) of ln
+each loading rate and the holds (rates.md), the zero-rate, smooth-fibre value of each base
+point (converged.md, converged.csv), and one figure (fig_convergence.png) of ln
 against H for every setting.
 
     python validation/convergence/summarize.py
@@ -50,6 +51,7 @@ def point_row(folder: Path, setting: str) -> dict | None:
     return {"setting": setting, "N": r["N"], "turns": r["config"]["protocol"]["twist_turns"],
             "H": r["H_mu_m"], "ln": r["ln_T_M_over_T0"], "theta_turns": r["theta_turns"],
             "separate_s": r["wall_time_s"]["separate"], "twist_s": r["wall_time_s"]["twist"],
+            "l_over_d": r["config"]["yarn"]["bead_spacing"] / r["config"]["yarn"]["fibre_diameter"],
             "point": folder.name}
 
 
@@ -118,9 +120,10 @@ def main() -> None:
             out.write(f"| {r.N} | {r.setting} | {r.turns} | {b['H']:.3f} | {r.H:.3f} | {b['ln']:.3f} | {r.ln:.3f} | "
                       f"{r.ln - b['ln']:+.3f} | {(r.ln - b['ln']) / b['ln']:+.1%} |\n")
     write_rates(df)
+    converged = write_converged(df)
     df.to_csv(HERE / "points.csv", index=False, float_format="%.6g")
     fit_table.to_csv(HERE / "fits.csv", index=False, float_format="%.6g")
-    plot(df, fit_table)
+    plot(df, fit_table, converged)
 
 
 #: the loading of each rate column: the probe's quasi-static rate (per L/c) or the holds' time (L/c)
@@ -132,13 +135,35 @@ RATE_COLUMNS = {"base": "probe 0.02", "loading_rate=0.01": "probe 0.01", "loadin
 HOLDS_LONGEST_FIRST = ("loading_schedule=holds_hold_time=40", "loading_schedule=holds")
 
 
+#: the probe's quasi-static rate (per L/c) of each rate setting
+PROBE_RATES = {"base": 0.02, "loading_rate=0.01": 0.01, "loading_rate=0.005": 0.005}
+
+
+def zero_rate(row: pd.Series) -> float:
+    """ln(T_M/T_0) of one point at zero rate: the straight line in the rate through the probe's
+    two slowest rates, taken to 0 (NaN below two rates)."""
+    probe = sorted((PROBE_RATES[c], row[c]) for c in PROBE_RATES if c in row and not np.isnan(row[c]))
+    if len(probe) < 2:
+        return float("nan")
+    (r0, ln0), (r1, ln1) = probe[:2]
+    return ln0 - r0 * (ln1 - ln0) / (r1 - r0)
+
+
+def rate_free(row: pd.Series) -> tuple[float, str]:
+    """The rate-free ln of one point and where it comes from: the longest holds that ran, else
+    the probe's zero-rate line."""
+    for c in HOLDS_LONGEST_FIRST:
+        if c in row and not np.isnan(row[c]):
+            return row[c], RATE_COLUMNS[c]
+    return zero_rate(row), "probe to zero"
+
+
 def write_rates(df: pd.DataFrame) -> None:
     """rates.md: ln(T_M/T_0) of each point at every loading it ran with, and the probe's rates
     extrapolated to zero along the straight line through the two slowest."""
     sub = df[df["setting"].isin(RATE_COLUMNS)]
     table = sub.pivot_table(index=["N", "turns"], columns="setting", values="ln")
     h = sub[sub["setting"] == "base"].set_index(["N", "turns"])["H"]
-    rates = {"base": 0.02, "loading_rate=0.01": 0.01, "loading_rate=0.005": 0.005}
     with open(HERE / "rates.md", "w") as out:
         out.write("ln(T_M/T_0) of each point under each loading (N, mu_m = 0.5, seed 1); 'to zero': the probe's "
                   "two slowest rates extrapolated linearly in the rate to 0.\n\n")
@@ -146,9 +171,7 @@ def write_rates(df: pd.DataFrame) -> None:
         out.write("| N | turns | H | " + " | ".join(RATE_COLUMNS[c] for c in cols) + " | probe to zero |\n")
         out.write("|---" * (4 + len(cols)) + "|\n")
         for (n, turns), row in table.iterrows():
-            probe = sorted((rates[c], row[c]) for c in rates if c in row and not np.isnan(row[c]))
-            zero = probe[0][1] - probe[0][0] * (probe[1][1] - probe[0][1]) / (probe[1][0] - probe[0][0]) \
-                if len(probe) >= 2 else float("nan")
+            zero = zero_rate(row)
             out.write(f"| {n} | {turns} | {h.get((n, turns), float('nan')):.3f} | "
                       + " | ".join(fmt(row.get(c)) for c in cols) + f" | {fmt(zero)} |\n")
         out.write("\nThe rate-free series of each N: at each twist the longest holds that ran; fits of ln against H.\n\n"
@@ -164,7 +187,71 @@ def write_rates(df: pd.DataFrame) -> None:
                           f"{fmt(f['intercept'], f['intercept_se'])} |\n")
 
 
-def plot(df: pd.DataFrame, fit_table: pd.DataFrame) -> None:
+#: the N = 40 point whose spacings were run (the issue's anchor near H = 2.5): its correction to
+#: a smooth fibre stands for every N = 40 twist
+ANCHOR_TURNS = {40: 3.02}
+
+
+def smooth_fibre(points: pd.DataFrame, power: int) -> tuple[float, int]:
+    """ln at l -> 0 from one point's spacings (probe at 0.02 per L/c): the least-squares line of
+    ln against (l/d)**power, at l = 0; NaN below two spacings. Returns it and the spacings used."""
+    ok = points.dropna(subset=["ln"])
+    if ok["l_over_d"].nunique() < 2:
+        return float("nan"), ok["l_over_d"].nunique()
+    line = np.polyfit(ok["l_over_d"] ** power, ok["ln"], 1)
+    return float(line[1]), ok["l_over_d"].nunique()
+
+
+def write_converged(df: pd.DataFrame) -> pd.DataFrame:
+    """converged.md and converged.csv: the zero-rate, smooth-fibre value of each base point.
+
+    The form, stated: ln_converged = ln_rate_free + (ln_smooth - ln_base), where ln_rate_free is
+    the point's longest holds (else its probe's zero-rate line), ln_base the probe at 0.02 per
+    L/c at l = d/2, and ln_smooth the probe at 0.02 taken to l = 0 along a straight line in l
+    through l = d/2, d/3, d/4 (whichever ran; a line in l^2 beside it shows what the form
+    moves). The corrections are added, as if the rate and the spacing acted independently: no
+    run tests that. At N = 40 only the anchor point ran its spacings; its correction is applied
+    at every twist of N = 40 and marked so."""
+    spacing = df[df["setting"].str.startswith("bead_spacing=") | (df["setting"] == "base")]
+    rates = df[df["setting"].isin(RATE_COLUMNS)].pivot_table(index=["N", "turns"], columns="setting", values="ln")
+    rows = []
+    for r in df[df["setting"] == "base"].itertuples():
+        free, source = rate_free(rates.loc[(r.N, r.turns)]) if (r.N, r.turns) in rates.index else (np.nan, "-")
+        own = spacing[(spacing["N"] == r.N) & (spacing["turns"] == r.turns)]
+        turns_used = r.turns
+        if own["l_over_d"].nunique() < 2 and r.N in ANCHOR_TURNS:
+            turns_used = ANCHOR_TURNS[r.N]
+            own = spacing[(spacing["N"] == r.N) & (spacing["turns"] == turns_used)]
+        base_ln = own[own["setting"] == "base"]["ln"].iloc[0]
+        linear, used = smooth_fibre(own, 1)
+        square, _ = smooth_fibre(own, 2)
+        rows.append({"N": r.N, "turns": r.turns, "H": r.H, "ln_base": r.ln, "ln_rate_free": free,
+                     "rate_free_from": source, "spacings": used, "spacing_from_turns": turns_used,
+                     "smooth_minus_base_l": linear - base_ln, "smooth_minus_base_l2": square - base_ln,
+                     "ln_converged": free + linear - base_ln, "ln_converged_l2": free + square - base_ln})
+    table = pd.DataFrame(rows)
+    table.to_csv(HERE / "converged.csv", index=False, float_format="%.6g")
+    with open(HERE / "converged.md", "w") as out:
+        out.write((write_converged.__doc__ or "").split("\n\n", 1)[1].replace("\n    ", "\n").strip() + "\n\n")
+        out.write("| N | turns | H | ln (probe 0.02, d/2) | rate-free | from | spacings | l -> 0 in l: change | "
+                  "in l^2: change | converged (l) | converged (l^2) |\n" + "|---" * 11 + "|\n")
+        for r in table.itertuples():
+            where = "" if r.spacing_from_turns == r.turns else f" (at {r.spacing_from_turns} turns)"
+            out.write(f"| {r.N} | {r.turns} | {r.H:.3f} | {r.ln_base:.3f} | {fmt(r.ln_rate_free)} | {r.rate_free_from} | "
+                      f"{r.spacings}{where} | {fmt(r.smooth_minus_base_l)} | {fmt(r.smooth_minus_base_l2)} | "
+                      f"{fmt(r.ln_converged)} | {fmt(r.ln_converged_l2)} |\n")
+        out.write("\nFits of the converged series (the line in l) against H:\n\n"
+                  "| N | points | alpha (through 0) | slope (free) | intercept (free) |\n|---|---|---|---|---|\n")
+        for n, g in table.groupby("N"):
+            ok = g.dropna(subset=["ln_converged"])
+            if len(ok) >= 2:
+                f = fits(ok["H"].to_numpy(), ok["ln_converged"].to_numpy())
+                out.write(f"| {n} | {f['points']} | {fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
+                          f"{fmt(f['intercept'], f['intercept_se'])} |\n")
+    return table
+
+
+def plot(df: pd.DataFrame, fit_table: pd.DataFrame, converged: pd.DataFrame) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -185,6 +272,9 @@ def plot(df: pd.DataFrame, fit_table: pd.DataFrame) -> None:
                 ax.plot(h, f["alpha"] * h, "--", color=color, lw=0.8)
             if not np.isnan(f["slope"]):
                 ax.plot(h, f["slope"] * h + f["intercept"], "-", color=color, lw=0.8)
+        conv = converged[(converged["N"] == n)].dropna(subset=["ln_converged"])
+        if len(conv):
+            ax.plot(conv["H"], conv["ln_converged"], "k*", ms=11, label="zero rate, smooth fibre (converged.md)")
         ax.set_title(f"N = {n}, mu_m = 0.5 (dashed: through 0; solid: free intercept)", fontsize=9)
         ax.set_xlabel("H = mu_m theta^2 R / L (theta, R after the twist)")
         ax.legend(fontsize=7)
