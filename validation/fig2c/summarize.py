@@ -26,6 +26,7 @@ import pandas as pd
 
 from yarnmd import campaign
 from yarnmd.analysis import PAPER_ALPHA, fit_twist_law
+from yarnmd.fits import line_fit
 from yarnmd.report import relative_to_folder, write_analysis
 
 HERE = Path(__file__).resolve().parent
@@ -106,6 +107,8 @@ def main():
                                          & np.isclose(base["loading_rate"], rate) & (base["theta_nominal"] == 0)]])
         fit = fit_twist_law(rows)
         twisted = rows[rows["theta_nominal"] > 0]
+        free = line_fit(twisted["H_mu_m"], twisted["ln_T_M_over_T0"])  # ln against mu_m theta^2 R / L, free intercept
+        last = twisted.sort_values("H_mu_m").tail(2)
         series[label(hold, n, rate, mu)] = {**fit.as_dict(), "twist_hold": hold, "N": int(n), "mu_m": float(mu),
                                             "points": len(rows), "loading_rate": float(rate),
                                             "H_max": float(rows["H"].max()),
@@ -113,7 +116,15 @@ def main():
                                             # eq. 5 measured on the sliding half of the fibres
                                             "mu_eq5_sliding_over_mu_m": float(
                                                 (twisted["mu_eq5_sliding"] / mu).median()),
-                                            "slip_r_correlation": float(twisted["slip_r_correlation"].median())}
+                                            "slip_r_correlation": float(twisted["slip_r_correlation"].median()),
+                                            # the shape of ln(H): a free intercept, and the slope between
+                                            # the two largest H (eq. 2: 0.85 everywhere)
+                                            "free_slope": free.slope, "free_slope_stderr": free.slope_stderr,
+                                            "free_intercept": free.intercept,
+                                            "free_intercept_stderr": free.intercept_stderr,
+                                            "last_local_slope": float(np.diff(last["ln_T_M_over_T0"])[0]
+                                                                      / np.diff(last["H_mu_m"])[0])
+                                            if len(last) == 2 else float("nan")}
     overall = {}  # every friction together, per hold and N, at the usual rates
     for (hold, n, rate), rows in campaign.series(base[base["usual"]], ["twist_hold", "N", "loading_rate"]).items():
         overall[label(hold, n, rate)] = {**fit_twist_law(rows).as_dict(), "H_max": float(rows["H"].max()),
@@ -157,10 +168,8 @@ def main():
         ramp_checks.append({"N": int(r["N"]), "mu_m": float(r["mu_m"]), "turns_nominal": float(r["theta_nominal"] / (2 * math.pi)),
                             "theta": [float(ref["theta"]), float(r["theta"])], "H": [float(ref["H"]), float(r["H"])],
                             "ln": [float(ref["ln_T_M_over_T0"]), float(r["ln_T_M_over_T0"])]})
-    # the trend in N at mu_m = 0.5, beside the confinement measured in validation/twist_hold
-    contacts = pd.read_csv(HERE.parent / "twist_hold" / "contacts.csv")
-    sliding_layer = contacts[(contacts["state"] == "twist") & contacts["run"].str.contains("friction=0.5")
-                             & contacts["r_over_R"].between(0.7, 0.85)]
+    # the trend in N at mu_m = 0.5 (the confinement at t_M, layer by layer, is measured from
+    # committed frames in validation/confinement)
 
     def trend(at_common_rate: bool) -> list[dict]:
         """alpha against N at mu_m = 0.5: each N at its base rate, or every N at COMMON_RATE."""
@@ -171,11 +180,9 @@ def main():
                 continue
             if not np.isclose(f["loading_rate"], COMMON_RATE if at_common_rate else base_rate(n)):
                 continue
-            layer = sliding_layer[sliding_layer["N"] == n]["normal_over_own_confinement"]
             out.append({"N": n, "loading_rate": f["loading_rate"], "n_twisted": f["n_twisted"], "alpha": f["alpha"],
                         "alpha_stderr": f["alpha_stderr"], "alpha_over_paper": f["alpha_over_paper"],
-                        "mu_eq5_sliding_over_mu_m": f["mu_eq5_sliding_over_mu_m"],
-                        "confinement_0.7_0.85": float(layer.median()) if len(layer) else float("nan")})
+                        "mu_eq5_sliding_over_mu_m": f["mu_eq5_sliding_over_mu_m"]})
         return sorted(out, key=lambda c: c["N"])
 
     n_trend, n_trend_common_rate = trend(False), trend(True)
@@ -188,21 +195,24 @@ def main():
                "skipped": [{"run": relative_to_folder(r, HERE), "reason": w} for r, w in a.skipped], "points_done": len(table)}
     (HERE / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     lines = ["| twist hold: series | twisted runs | H max | max ln(T_M/T_0) | alpha | +- | alpha / 0.85 | rms vs eq. 2 | "
-             "rms vs eq. 6b | mu of eq. 5 (sliding half) / mu_m | corr(r, slip) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "rms vs eq. 6b | mu of eq. 5 (sliding half) / mu_m | corr(r, slip) | free slope | free intercept | "
+             "slope over the last two H |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = list(series.items()) + list(overall.items())
     for name, f in rows:
-        extra = (f"{f['mu_eq5_sliding_over_mu_m']:.2f} | {f['slip_r_correlation']:+.2f}" if "slip_r_correlation" in f
-                 else " | ")
+        extra = (f"{f['mu_eq5_sliding_over_mu_m']:.2f} | {f['slip_r_correlation']:+.2f} | "
+                 f"{f['free_slope']:.3f} +- {f['free_slope_stderr']:.3f} | "
+                 f"{f['free_intercept']:.3f} +- {f['free_intercept_stderr']:.3f} | {f['last_local_slope']:.2f}"
+                 if "slip_r_correlation" in f else " |  |  |  | ")
         lines.append(f"| {name} | {f['n_twisted']} | {f['H_max']:.2f} | {f['ln_max']:.2f} | {f['alpha']:.3f} | "
                      f"{f['alpha_stderr']:.3f} | {f['alpha_over_paper']:.0%} | {f['rms_residual_eq2']:.2f} | "
                      f"{f['rms_residual_eq6b']:.2f} | {extra} |")
     for trend_rows, rate_text in ((n_trend, "each at its base rate"), (n_trend_common_rate, f"all at {COMMON_RATE:g} per L/c")):
         lines += ["", f"| N (grips, mu_m = 0.5; {rate_text}) | twisted runs | alpha | +- | alpha / 0.85 | "
-                  "mu of eq. 5 (sliding half) / mu_m | contact forces / own confinement, 0.7 < r/R < 0.85 |",
-                  "|---|---|---|---|---|---|---|"]
+                  "mu of eq. 5 (sliding half) / mu_m |",
+                  "|---|---|---|---|---|---|"]
         lines += [f"| {c['N']} | {c['n_twisted']} | {c['alpha']:.3f} | {c['alpha_stderr']:.3f} | {c['alpha_over_paper']:.0%} | "
-                  f"{c['mu_eq5_sliding_over_mu_m']:.2f} | {c['confinement_0.7_0.85']:.2f} |" for c in trend_rows]
+                  f"{c['mu_eq5_sliding_over_mu_m']:.2f} |" for c in trend_rows]
     lines += ["", "| quasi-static check | H | rates (per L/c) | ln at the faster | ln at half of it | change |",
               "|---|---|---|---|---|---|"]
     for c in rate_checks:
