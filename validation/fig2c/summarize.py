@@ -162,6 +162,17 @@ def main():
                              "phi": [float(ref["packing_fraction"]), float(r["packing_fraction"])],
                              "H": [float(ref["H"]), float(r["H"])], "ln": [float(ref["ln_T_M_over_T0"]), float(r["ln_T_M_over_T0"])],
                              "eq2_ln": [float(ref["eq2_ln"]), float(r["eq2_ln"])]})
+    # the two ways to hold the twist, at the same point and rate
+    same = ["N", "mu_m", "theta_nominal", "loading_rate"]
+    holds = at_once[np.isclose(at_once["L_over_R_nominal"], 60) & np.isclose(at_once["packing_fraction_nominal"], 0.8)
+                    & (at_once["theta_nominal"] > 0)]
+    pairs = holds[holds["twist_hold"] == "tension"].merge(holds[holds["twist_hold"] == "grips"], on=same,
+                                                           suffixes=("_tension", "_grips"))
+    hold_checks = [{"N": int(c["N"]), "mu_m": float(c["mu_m"]), "turns_nominal": float(c["theta_nominal"] / (2 * math.pi)),
+                    "H": [float(c["H_mu_m_grips"]), float(c["H_mu_m_tension"])],
+                    "ln": [float(c["ln_T_M_over_T0_grips"]), float(c["ln_T_M_over_T0_tension"])],
+                    "change": float(c["ln_T_M_over_T0_tension"] / c["ln_T_M_over_T0_grips"] - 1)}
+                   for _, c in pairs.sort_values(["mu_m", "theta_nominal"]).iterrows()]
     ramp_checks = []
     for _, r in ramped[~stand_in].iterrows():
         ref = at_once.merge(pd.DataFrame([r[key]]), on=key).iloc[0]
@@ -189,7 +200,7 @@ def main():
     untwisted = table[table["theta_nominal"] == 0][["N", "mu_m", "T_M_over_T0"]].to_dict("records")
     frictionless = table[table["mu_m"] == 0][["N", "theta_turns", "T_M_over_T0"]].to_dict("records")
     summary = {"paper_alpha": PAPER_ALPHA, "series": series, "overall": overall, "rate_checks": rate_checks,
-               "probe_checks": probe_checks,
+               "probe_checks": probe_checks, "hold_checks": hold_checks,
                "ramp_checks": ramp_checks, "n_trend": n_trend,
                "n_trend_common_rate": n_trend_common_rate, "untwisted": untwisted, "frictionless": frictionless, "lengths": lengths, "packings": packings,
                "skipped": [{"run": relative_to_folder(r, HERE), "reason": w} for r, w in a.skipped], "points_done": len(table)}
@@ -236,6 +247,10 @@ def main():
         for i in (0, 1):
             lines.append(f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['phi'][i]:.3f} | "
                          f"{c['H'][i]:.2f} | {c['ln'][i]:.2f} | {c['eq2_ln'][i]:.2f} | {c['ln'][i] / c['eq2_ln'][i]:.2f} |")
+    lines += ["", "| twist held by tension against grips, same point | H (mu_m theta^2 R / L) | ln, grips | ln, tension | change |",
+              "|---|---|---|---|---|"]
+    lines += [f"| N={c['N']}, mu_m={c['mu_m']:g}, {c['turns_nominal']:g} turns | {c['H'][0]:.2f} | {c['ln'][0]:.3f} | "
+              f"{c['ln'][1]:.3f} | {c['change']:+.1%} |" for c in hold_checks]
     lines += ["", "| twisting forces | theta (rad) | H | ln(T_M/T_0) |", "|---|---|---|---|"]
     for c in ramp_checks:
         for i, how in ((0, "at once"), (1, "ramped over 10 L/c")):
