@@ -59,11 +59,16 @@ def point_row(folder: Path, setting: str) -> dict | None:
 HALF_RATE = {20: "n_fibres=20_loading_rate=0.01_friction=0.5_twist_turns=*", 40: "n_fibres=40_loading_rate=0.01_friction=0.5_twist_turns=*"}
 
 
+#: other fig. 2(c) runs that are one change from a base point: folder -> setting
+FIG2C_CHANGES = {"packing_fraction=0.9_d5637777": "packing_fraction=0.9"}
+
+
 def load_points() -> pd.DataFrame:
     rows = []
     for n, names in BASE.items():
         rows += [point_row(FIG2C / name, "base") for name in names]
         rows += [point_row(folder, "loading_rate=0.01") for folder in sorted(FIG2C.glob(HALF_RATE[n]))]
+    rows += [point_row(FIG2C / name, setting) for name, setting in FIG2C_CHANGES.items()]
     for folder in sorted((HERE / "runs" / "points").glob("*")):
         rows.append(point_row(folder, setting_of(folder.name)))
     return pd.DataFrame([r for r in rows if r is not None])
