@@ -4,7 +4,7 @@ A slider chain pressed by a line load q on a free chain (which it can ride over)
 groove of two fixed chains, and into a hexagonal cage of six (yarnmd.calibration, ``bed``),
 at the line loads measured at t_M (validation/confinement/layers.csv: the median contact load
 per unit length over the whole yarn at mu_m = 0.5, the median over each N's twists) for
-N = 20, 40 and 100, at bead spacings d/2 and d/3. Reports the mean and the peak of
+N = 20, 40 and 100, at bead spacings d/2, d/3, d/4 and d/8. Reports the mean and the peak of
 -F_z / (q l) for each.
 
     python validation/friction_beds/calibrate.py     # writes friction.csv and table.md beside it
@@ -20,7 +20,7 @@ from yarnmd.config import Config
 
 HERE = Path(__file__).resolve().parent
 LAYERS = HERE.parent / "confinement" / "layers.csv"
-SPACINGS = {"d/2": 0.5, "d/3": 1 / 3}  # d/4 costs 4x d/2; not run yet
+SPACINGS = {"d/2": 0.5, "d/3": 1 / 3, "d/4": 1 / 4, "d/8": 1 / 8}
 MU_M = 0.5
 
 
