@@ -81,12 +81,13 @@ def write(rows: list[dict]) -> None:
     df.to_csv(HERE / "layers.csv", index=False, float_format="%.6g")
     with open(HERE / "table.md", "w") as out:
         out.write("| N | turns | H (mu = 1.13 mu_m) | ln(T_M/T_0) | frame | layer | beads | own t r/p^2 (N/m) | contact load (N/m) "
-                  "| from the other brush (N/m) | other fibres touched | kappa = mu_m load_other / own | of the sums |\n")
-        out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+                  "| from the other brush (N/m) | other fibres touched | kappa = mu_m load_other / own | of the sums "
+                  "| all contacts / own |\n")
+        out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
             out.write(f"| {r['N']} | {r['turns']} | {r['H']:.2f} | {r['ln_T_M_over_T0']:.3f} | {r['frame']} | "
                       f"{r['layer']} | {r['beads']} | {r['own']:.4g} | {r['load']:.4g} | {r['load_other']:.4g} | "
-                      f"{r['contacts']:.0f} | {r['kappa']:.3f} | {r['kappa_of_sums']:.3f} |\n")
+                      f"{r['contacts']:.0f} | {r['kappa']:.3f} | {r['kappa_of_sums']:.3f} | {r['load_over_own']:.2f} |\n")
 
 
 if __name__ == "__main__":
