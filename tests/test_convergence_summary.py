@@ -1,0 +1,51 @@
+"""validation/convergence/summarize.py: how a point's rate-free and smooth-fibre values are made.
+
+These are the numbers issue 23's done-when reads (converged.md), so the extrapolations are
+checked on inputs whose answer is known.
+"""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+SUMMARIZE = Path(__file__).resolve().parents[1] / "validation" / "convergence" / "summarize.py"
+
+
+@pytest.fixture(scope="module")
+def summarize():
+    spec = importlib.util.spec_from_file_location("convergence_summarize", SUMMARIZE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_zero_rate_line_runs_through_the_two_slowest_rates(summarize):
+    # ln = 4.6 + 5 * rate at the two slowest rates; the fastest one off the line is not used
+    row = pd.Series({"base": 4.9, "loading_rate=0.01": 4.65, "loading_rate=0.005": 4.625})
+    assert summarize.zero_rate(row) == pytest.approx(4.6, abs=1e-12)
+    assert summarize.zero_rate(pd.Series({"base": 4.9, "loading_rate=0.01": 4.8})) == pytest.approx(4.7, abs=1e-12)
+    assert np.isnan(summarize.zero_rate(pd.Series({"base": 4.9})))
+
+
+def test_the_rate_free_value_is_the_longest_holds_then_the_zero_rate_line(summarize):
+    both = pd.Series({"base": 4.9, "loading_rate=0.01": 4.8, "loading_schedule=holds": 4.475,
+                      "loading_schedule=holds_hold_time=40": 4.616})
+    assert summarize.rate_free(both) == (4.616, "holds 40 L/c")
+    short = both.drop("loading_schedule=holds_hold_time=40")
+    assert summarize.rate_free(short) == (4.475, "holds 20 L/c")
+    value, source = summarize.rate_free(short.drop("loading_schedule=holds"))
+    assert value == pytest.approx(4.7) and source == "probe to zero"
+
+
+def test_the_smooth_fibre_value_is_the_spacing_line_at_zero(summarize):
+    # ln = 3 + 0.6 l/d exactly: the line in l gives 3 at l = 0; the line in l^2 another value
+    spacings = pd.DataFrame({"l_over_d": [1 / 2, 1 / 3, 1 / 4], "ln": [3.3, 3.2, 3.15]})
+    at_zero, used = summarize.smooth_fibre(spacings, 1)
+    assert at_zero == pytest.approx(3.0, abs=1e-12) and used == 3
+    in_square, _ = summarize.smooth_fibre(spacings, 2)
+    assert in_square > 3.05  # a curve in l read as a line in l^2 stops short of the limit
+    value, used = summarize.smooth_fibre(spacings.iloc[:1], 1)
+    assert np.isnan(value) and used == 1  # one spacing gives no extrapolation
