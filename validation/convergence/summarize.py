@@ -245,14 +245,15 @@ def write_converged(df: pd.DataFrame) -> pd.DataFrame:
             out.write(f"| {r.N} | {r.turns} | {r.H:.3f} | {r.ln_base:.3f} | {fmt(r.ln_rate_free)} | {r.rate_free_from} | "
                       f"{r.spacings}{where} | {fmt(r.smooth_minus_base_l)} | {fmt(r.smooth_minus_base_l2)} | "
                       f"{fmt(r.ln_converged)} | {fmt(r.ln_converged_l2)} |\n")
-        out.write("\nFits of the converged series (the line in l) against H:\n\n"
-                  "| N | points | alpha (through 0) | slope (free) | intercept (free) |\n|---|---|---|---|---|\n")
+        out.write("\nFits of the converged series against H, for each form of l -> 0:\n\n"
+                  "| N | form | points | alpha (through 0) | slope (free) | intercept (free) |\n|---|---|---|---|---|---|\n")
         for n, g in table.groupby("N"):
-            ok = g.dropna(subset=["ln_converged"])
-            if len(ok) >= 2:
-                f = fits(ok["H"].to_numpy(), ok["ln_converged"].to_numpy())
-                out.write(f"| {n} | {f['points']} | {fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
-                          f"{fmt(f['intercept'], f['intercept_se'])} |\n")
+            for form, column in (("line in l", "ln_converged"), ("line in l^2", "ln_converged_l2")):
+                ok = g.dropna(subset=[column])
+                if len(ok) >= 2:
+                    f = fits(ok["H"].to_numpy(), ok[column].to_numpy())
+                    out.write(f"| {n} | {form} | {f['points']} | {fmt(f['alpha'], f['alpha_se'])} | "
+                              f"{fmt(f['slope'], f['slope_se'])} | {fmt(f['intercept'], f['intercept_se'])} |\n")
     return table
 
 
