@@ -207,14 +207,20 @@ def smooth_fibre(points: pd.DataFrame, power: int) -> tuple[float, int]:
     return float(line[1]), ok["l_over_d"].nunique()
 
 
+def finest_label(l_over_d: float, change: float) -> str:
+    """'d/4: -0.190' for l / d = 0.25; '-' when no spacing but d/2 ran."""
+    return "-" if np.isnan(l_over_d) else f"d/{1 / l_over_d:.0f}: {fmt(change)}"
+
+
 def write_converged(df: pd.DataFrame) -> pd.DataFrame:
     """converged.md and converged.csv: the zero-rate, smooth-fibre value of each base point.
 
     The form, stated: ln_converged = ln_rate_free + (ln_smooth - ln_base), where ln_rate_free is
     the point's longest holds (else its probe's zero-rate line), ln_base the probe at 0.02 per
     L/c at l = d/2, and ln_smooth the probe at 0.02 taken to l = 0 along a straight line in l
-    through l = d/2, d/3, d/4 (whichever ran; a line in l^2 beside it shows what the form
-    moves). The corrections are added, as if the rate and the spacing acted independently: no
+    through l = d/2, d/3, d/4, d/8 (whichever ran). Two other forms beside it show what the
+    form moves: a line in l^2, and no extrapolation (the finest spacing run, as if ln had
+    stopped moving there). The corrections are added, as if the rate and the spacing acted independently: no
     run tests that. At N = 40 only the anchor point ran its spacings; its correction is applied
     at every twist of N = 40 and marked so."""
     spacing = df[df["setting"].str.startswith("bead_spacing=") | (df["setting"] == "base")]
@@ -230,25 +236,33 @@ def write_converged(df: pd.DataFrame) -> pd.DataFrame:
         base_ln = own[own["setting"] == "base"]["ln"].iloc[0]
         linear, used = smooth_fibre(own, 1)
         square, _ = smooth_fibre(own, 2)
+        finest = own.dropna(subset=["ln"]).sort_values("l_over_d")
+        finest_ln = finest["ln"].iloc[0] if len(finest) > 1 else np.nan
+        finest_l = finest["l_over_d"].iloc[0] if len(finest) > 1 else np.nan
         rows.append({"N": r.N, "turns": r.turns, "H": r.H, "ln_base": r.ln, "ln_rate_free": free,
                      "rate_free_from": source, "spacings": used, "spacing_from_turns": turns_used,
                      "smooth_minus_base_l": linear - base_ln, "smooth_minus_base_l2": square - base_ln,
-                     "ln_converged": free + linear - base_ln, "ln_converged_l2": free + square - base_ln})
+                     "finest_l_over_d": finest_l, "finest_minus_base": finest_ln - base_ln,
+                     "ln_converged": free + linear - base_ln, "ln_converged_l2": free + square - base_ln,
+                     "ln_converged_finest": free + finest_ln - base_ln})
     table = pd.DataFrame(rows)
     table.to_csv(HERE / "converged.csv", index=False, float_format="%.6g")
     with open(HERE / "converged.md", "w") as out:
         out.write((write_converged.__doc__ or "").split("\n\n", 1)[1].replace("\n    ", "\n").strip() + "\n\n")
         out.write("| N | turns | H | ln (probe 0.02, d/2) | rate-free | from | spacings | l -> 0 in l: change | "
-                  "in l^2: change | converged (l) | converged (l^2) |\n" + "|---" * 11 + "|\n")
+                  "in l^2: change | finest l / d: change | converged (l) | converged (l^2) | converged (finest) |\n"
+                  + "|---" * 14 + "|\n")
         for r in table.itertuples():
             where = "" if r.spacing_from_turns == r.turns else f" (at {r.spacing_from_turns} turns)"
             out.write(f"| {r.N} | {r.turns} | {r.H:.3f} | {r.ln_base:.3f} | {fmt(r.ln_rate_free)} | {r.rate_free_from} | "
                       f"{r.spacings}{where} | {fmt(r.smooth_minus_base_l)} | {fmt(r.smooth_minus_base_l2)} | "
-                      f"{fmt(r.ln_converged)} | {fmt(r.ln_converged_l2)} |\n")
+                      f"{finest_label(r.finest_l_over_d, r.finest_minus_base)} | "
+                      f"{fmt(r.ln_converged)} | {fmt(r.ln_converged_l2)} | {fmt(r.ln_converged_finest)} |\n")
         out.write("\nFits of the converged series against H, for each form of l -> 0:\n\n"
                   "| N | form | points | alpha (through 0) | slope (free) | intercept (free) |\n|---|---|---|---|---|---|\n")
         for n, g in table.groupby("N"):
-            for form, column in (("line in l", "ln_converged"), ("line in l^2", "ln_converged_l2")):
+            for form, column in (("line in l", "ln_converged"), ("line in l^2", "ln_converged_l2"),
+                                 ("finest spacing", "ln_converged_finest")):
                 ok = g.dropna(subset=[column])
                 if len(ok) >= 2:
                     f = fits(ok["H"].to_numpy(), ok[column].to_numpy())
