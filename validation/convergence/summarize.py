@@ -70,7 +70,10 @@ def load_points() -> pd.DataFrame:
         rows += [point_row(folder, "loading_rate=0.01") for folder in sorted(FIG2C.glob(HALF_RATE[n]))]
     rows += [point_row(FIG2C / name, setting) for name, setting in FIG2C_CHANGES.items()]
     for folder in sorted((HERE / "runs" / "points").glob("*")):
-        rows.append(point_row(folder, setting_of(folder.name)))
+        setting = setting_of(folder.name)
+        if setting == "base":  # a point that changes nothing in its name: sweep_preset.toml's
+            setting = "preset=paper"
+        rows.append(point_row(folder, setting))
     return pd.DataFrame([r for r in rows if r is not None])
 
 
