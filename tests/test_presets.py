@@ -87,3 +87,37 @@ def test_a_sweep_with_an_unknown_preset_is_refused_naming_its_field(tmp_path):
     sweep.write_text('[sweep]\npreset = "nope"\n[vary]\n"protocol.twist_turns" = [0, 1]\n')
     with pytest.raises(ConfigError, match=r"^config: sweep.preset = 'nope': must be one of paper$"):
         load_sweep(sweep)
+
+
+def test_the_quick_numerics_note_quotes_the_committed_comparison():
+    """issue 23, point 4: the numbers `yarnmd run` prints against the preset are the committed runs'."""
+    import json
+    from pathlib import Path
+
+    from yarnmd.presets import QUICK_AGAINST_PAPER
+
+    root = Path(__file__).resolve().parent.parent / "validation"
+    runs = {"quick": root / "fig2c/runs/points/n_fibres=20_friction=0.5_twist_turns=2.14_05143e09",
+            "paper": root / "convergence/runs/points/n_fibres=20_twist_turns=2.14_8699ca9b"}
+    for which, folder in runs.items():
+        r = json.loads((folder / "result.json").read_text())
+        ln, h, minutes = QUICK_AGAINST_PAPER[which]
+        assert f"{ln:.3f}" == f"{r['ln_T_M_over_T0']:.3f}"
+        assert f"{h:.2f}" == f"{r['H_mu_m']:.2f}"
+        assert f"{minutes:.0f}" == f"{sum(r['wall_time_s'].values()) / 60:.0f}"
+    paper = load_config(preset="paper")
+    assert paper.yarn.bead_spacing == 2.5e-4 and paper.protocol.loading_schedule == "holds"
+    r = json.loads((runs["paper"] / "result.json").read_text())
+    for key in ("bead_spacing", "prestrain", "loading_schedule", "hold_time"):
+        section = "yarn" if key == "bead_spacing" else "protocol"
+        assert r["config"][section][key] == getattr(getattr(paper, section), key)
+
+
+def test_run_prints_the_quick_numerics_note_only_off_the_preset():
+    from yarnmd.presets import quick_numerics_note
+
+    note = quick_numerics_note(load_config())
+    assert all(key in note for key in ("bead_spacing", "prestrain", "loading_schedule", "hold_time"))
+    assert "ln 1.900 at H = 1.53" in note and "ln 1.825 at H = 1.42" in note
+    assert quick_numerics_note(load_config(preset="paper")) is None
+    assert "bead_spacing" not in quick_numerics_note(load_config(overrides=["yarn.bead_spacing=2.5e-4"], preset=None))

@@ -186,6 +186,12 @@ def run_run(args) -> int:
     if cal:
         print("  bead-chain friction: " + ", ".join(
             f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
+    from .config import Config
+    from .presets import quick_numerics_note
+
+    note = quick_numerics_note(Config.from_dict(r["config"])) if r.get("fibres") != "staple" else None
+    if note:
+        print(note)
     return 0
 
 

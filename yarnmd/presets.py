@@ -53,3 +53,31 @@ PAPER = Preset(
 )
 
 PRESETS: dict[str, Preset] = {p.name: p for p in (PAPER,)}
+
+#: The keys of ``paper`` that are numerical choices rather than the yarn's own (yarn.length_over_radius
+#: and the grips are the paper's yarn and protocol).
+NUMERICS = ("yarn.bead_spacing", "protocol.prestrain", "protocol.loading_schedule", "protocol.hold_time")
+
+#: The quick defaults' numerics against ``paper``'s, measured on one yarn (validation/convergence:
+#: N = 20, L/R = 60, mu_m = 0.5, seed 1, 2.14 turns; tests/test_presets.py reads each number from
+#: the committed result.json files): (ln(T_M/T_0), H = mu_m theta^2 R / L, minutes on one rank)
+#: with l = d/2, prestrain 1e-3 and the probe at 0.02 per L/c (fig2c's point), and with the preset.
+QUICK_AGAINST_PAPER = {"quick": (1.900, 1.53, 1.7), "paper": (1.825, 1.42, 43)}
+
+
+def quick_numerics_note(cfg) -> str | None:
+    """What ``yarnmd run`` prints after a run whose numerical choices are not ``paper``'s: the
+    one measured comparison of the two; None for a run with the preset's numerics."""
+    from .config import parse_override
+
+    differs = []
+    for text in PAPER.overrides:
+        section, key, value = parse_override(text)
+        if f"{section}.{key}" in NUMERICS and getattr(getattr(cfg, section), key) != value:
+            differs.append(key)
+    if not differs:
+        return None
+    (ln_q, h_q, min_q), (ln_p, h_p, min_p) = QUICK_AGAINST_PAPER["quick"], QUICK_AGAINST_PAPER["paper"]
+    return (f"  (numerics other than --preset paper's: {', '.join(differs)}. Measured once, on N = 20, L/R = 60, "
+            f"mu_m = 0.5, 2.14 turns: ln {ln_q:.3f} at H = {h_q:.2f} with the quick ones, ln {ln_p:.3f} at "
+            f"H = {h_p:.2f} with the preset's, in {min_q:.0f} and {min_p:.0f} min on one rank; validation/convergence)")
