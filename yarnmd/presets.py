@@ -8,10 +8,11 @@ values themselves.
 
 ``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
 prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
-supports so far. The study is not finished: d/8, the spacings at N = 40, prestrain 1e-4 beside
-1e-3 in the same protocol and the contact modulus at N = 40 are still being measured (the
-contact modulus, x0.25 and x4 at N = 20, moved ln by about a seed's scatter and stays at
-1e9 Pa); each value below says what it rests on.
+supports so far. The study is not finished: d/8 at N = 40, prestrain 1e-4 at N = 40 and apart
+from the holds and d/4, and the contact modulus at N = 40 are still to be measured (the contact
+modulus, x0.25 and x4 at N = 20, moved ln by about a seed's scatter and stays at 1e9 Pa); each
+value below says what it rests on. One point ran with it: N = 20, mu_m = 0.5, 2.14 turns, ln
+1.825 at H = 1.42 in 43 min on one rank (validation/convergence, ``QUICK_AGAINST_PAPER``).
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ PAPER = Preset(
                                     "16 to 29 % at t_M at N >= 40, which bends ln(H) by itself)"),
         ("yarn.bead_spacing=2.5e-4", "l = d/4: at N = 20, mu_m = 0.5, d/4 takes ln 10 % and 8 % below d/2 "
                                      "at 2.14 and 3.02 turns, 0.03 and 0.04 below d/3 "
-                                     "(validation/convergence/changes.md); d/8 and N = 40 not yet measured"),
+                                     "(validation/convergence/changes.md); N = 40: 4.3 % below d/2, 0.8 % below d/3; "
+                                     "d/8 at N = 20, 2.14 turns: 0.07 below d/4"),
         ("protocol.twist_hold=\"grips\"", "the twist held under load, as in the experiments' jaws"),
         ("protocol.loading_schedule=\"holds\"", "a t_M free of the loading rate: the largest tension under "
                                                 "which the yarn comes to rest (the probe's t_M falls by "
