@@ -38,7 +38,7 @@ def setting_of(name: str) -> str:
     text = "_".join(parts)
     for prefix in ("n_fibres=20_", "n_fibres=40_"):
         text = text.removeprefix(prefix)
-    return text.split("_twist_turns=")[0] or "base"
+    return ("_" + text).split("_twist_turns=")[0].removeprefix("_") or "base"
 
 
 def point_row(folder: Path, setting: str) -> dict | None:
@@ -288,16 +288,19 @@ def plot(df: pd.DataFrame, fit_table: pd.DataFrame, converged: pd.DataFrame) -> 
         h = np.linspace(0, max(6.0, sub["H"].max() if len(sub) else 6.0), 50)
         ax.plot(h, 0.85 * h, "k:", lw=1, label="paper: 0.85 H")
         for k, (setting, g) in enumerate(sub.groupby("setting")):
-            color = f"C{k}"
+            color = plt.get_cmap("tab20")(k % 20)
             ax.plot(g["H"], g["ln"], "o", color=color, label=setting)
             f = fit_table[(fit_table["N"] == n) & (fit_table["setting"] == setting)].iloc[0]
             if not np.isnan(f["alpha"]):
                 ax.plot(h, f["alpha"] * h, "--", color=color, lw=0.8)
             if not np.isnan(f["slope"]):
                 ax.plot(h, f["slope"] * h + f["intercept"], "-", color=color, lw=0.8)
-        conv = converged[(converged["N"] == n)].dropna(subset=["ln_converged"])
+        conv = converged[(converged["N"] == n)].dropna(subset=["ln_converged_finest"])
         if len(conv):
-            ax.plot(conv["H"], conv["ln_converged"], "k*", ms=11, label="zero rate, smooth fibre (converged.md)")
+            ax.plot(conv["H"], conv["ln_converged_finest"], "k*", ms=11,
+                    label="zero rate, finest spacing (converged.md)")
+            ax.plot(conv["H"], conv["ln_converged"], "*", mfc="none", mec="k", ms=11,
+                    label="zero rate, l -> 0 on a line in l")
         ax.set_title(f"N = {n}, mu_m = 0.5 (dashed: through 0; solid: free intercept)", fontsize=9)
         ax.set_xlabel("H = mu_m theta^2 R / L (theta, R after the twist)")
         ax.legend(fontsize=7)
