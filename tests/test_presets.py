@@ -114,7 +114,7 @@ def test_the_quick_numerics_note_quotes_the_committed_comparison():
 
 
 def test_run_prints_the_quick_numerics_note_only_off_the_preset():
-    from yarnmd.presets import quick_numerics_note
+    from yarnmd.cli import quick_numerics_note
 
     note = quick_numerics_note(load_config())
     assert all(key in note for key in ("bead_spacing", "prestrain", "loading_schedule", "hold_time"))

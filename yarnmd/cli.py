@@ -187,7 +187,6 @@ def run_run(args) -> int:
         print("  bead-chain friction: " + ", ".join(
             f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
     from .config import Config
-    from .presets import quick_numerics_note
 
     note = quick_numerics_note(Config.from_dict(r["config"])) if r.get("fibres") != "staple" else None
     if note:
@@ -197,6 +196,25 @@ def run_run(args) -> int:
 
 #: ``yarnmd run`` notes a fibre strain at t_M above this (5 %).
 STRETCHED_FIBRES = 0.05
+
+
+def quick_numerics_note(cfg) -> str | None:
+    """What ``yarnmd run`` prints after a run whose numerical choices are not ``paper``'s: the
+    one measured comparison of the two; None for a run with the preset's numerics."""
+    from .config import parse_override
+    from .presets import NUMERICS, PAPER, QUICK_AGAINST_PAPER
+
+    differs = []
+    for text in PAPER.overrides:
+        section, key, value = parse_override(text)
+        if f"{section}.{key}" in NUMERICS and getattr(getattr(cfg, section), key) != value:
+            differs.append(key)
+    if not differs:
+        return None
+    (ln_q, h_q, min_q), (ln_p, h_p, min_p) = QUICK_AGAINST_PAPER["quick"], QUICK_AGAINST_PAPER["paper"]
+    return (f"  (numerics other than --preset paper's: {', '.join(differs)}. Measured once, on N = 20, L/R = 60, "
+            f"mu_m = 0.5, 2.14 turns: ln {ln_q:.3f} at H = {h_q:.2f} with the quick ones, ln {ln_p:.3f} at "
+            f"H = {h_p:.2f} with the preset's, in {min_q:.0f} and {min_p:.0f} min on one rank; validation/convergence)")
 
 
 def _say_size(cfg) -> None:

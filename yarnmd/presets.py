@@ -12,7 +12,8 @@ supports so far. The study is not finished: d/8 at N = 40, prestrain 1e-4 at N =
 from the holds and d/4, and the contact modulus at N = 40 are still to be measured (the contact
 modulus, x0.25 and x4 at N = 20, moved ln by about a seed's scatter and stays at 1e9 Pa); each
 value below says what it rests on. One point ran with it: N = 20, mu_m = 0.5, 2.14 turns, ln
-1.825 at H = 1.42 in 43 min on one rank (validation/convergence, ``QUICK_AGAINST_PAPER``).
+1.825 at H = 1.42 in 43 min on one rank (validation/convergence, ``QUICK_AGAINST_PAPER``, which
+``yarnmd run`` prints after a run off the preset's numerics: yarnmd.cli.quick_numerics_note).
 """
 
 from __future__ import annotations
@@ -66,20 +67,3 @@ NUMERICS = ("yarn.bead_spacing", "protocol.prestrain", "protocol.loading_schedul
 #: with l = d/2, prestrain 1e-3 and the probe at 0.02 per L/c (fig2c's point), and with the preset.
 QUICK_AGAINST_PAPER = {"quick": (1.900, 1.53, 1.7), "paper": (1.825, 1.42, 43)}
 
-
-def quick_numerics_note(cfg) -> str | None:
-    """What ``yarnmd run`` prints after a run whose numerical choices are not ``paper``'s: the
-    one measured comparison of the two; None for a run with the preset's numerics."""
-    from .config import parse_override
-
-    differs = []
-    for text in PAPER.overrides:
-        section, key, value = parse_override(text)
-        if f"{section}.{key}" in NUMERICS and getattr(getattr(cfg, section), key) != value:
-            differs.append(key)
-    if not differs:
-        return None
-    (ln_q, h_q, min_q), (ln_p, h_p, min_p) = QUICK_AGAINST_PAPER["quick"], QUICK_AGAINST_PAPER["paper"]
-    return (f"  (numerics other than --preset paper's: {', '.join(differs)}. Measured once, on N = 20, L/R = 60, "
-            f"mu_m = 0.5, 2.14 turns: ln {ln_q:.3f} at H = {h_q:.2f} with the quick ones, ln {ln_p:.3f} at "
-            f"H = {h_p:.2f} with the preset's, in {min_q:.0f} and {min_p:.0f} min on one rank; validation/convergence)")
