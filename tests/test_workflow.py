@@ -67,7 +67,7 @@ def test_a_failing_point_does_not_stop_the_sweep_and_keeps_its_files(tmp_path):
     for name in ("config.toml", "yarn.data", "log.lammps", "result.json"):
         assert (failed / name).exists(), name  # nothing of a failed point is deleted
     report = (tmp_path / "runs" / "analysis-partial" / "report.md").read_text()
-    assert f"skipped {failed}: failed: stage stretch: " in report
+    assert f"skipped ../points/{failed.name}: failed: stage stretch: " in report  # named from the report's folder
     # the good point is done and analysed
     assert (tmp_path / "runs" / "analysis-partial" / "results.csv").read_text().count("\n") == 2
     # the partial analysis does not pass for the finished one: the next invocation
