@@ -14,12 +14,14 @@ against H for every setting.
 """
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from yarnmd.fits import line_fit, slope_through_origin
+from yarnmd.sweep import load_sweep
 
 HERE = Path(__file__).resolve().parent
 FIG2C = HERE.parent / "fig2c" / "runs" / "points"
@@ -38,7 +40,7 @@ def setting_of(name: str) -> str:
     text = "_".join(parts)
     for prefix in ("n_fibres=20_", "n_fibres=40_"):
         text = text.removeprefix(prefix)
-    return ("_" + text).split("_twist_turns=")[0].removeprefix("_") or "base"
+    return re.split(r"(?:^|_)twist_turns=", text)[0] or "base"
 
 
 def point_row(folder: Path, setting: str) -> dict | None:
@@ -63,6 +65,10 @@ HALF_RATE = {20: "n_fibres=20_loading_rate=0.01_friction=0.5_twist_turns=*", 40:
 FIG2C_CHANGES = {"packing_fraction=0.9_d5637777": "packing_fraction=0.9"}
 
 
+#: sweep_preset.toml's points: every value differs from the base, none by its name
+PRESET_POINTS = {p.name for p in load_sweep(HERE / "sweep_preset.toml").points()}
+
+
 def load_points() -> pd.DataFrame:
     rows = []
     for n, names in BASE.items():
@@ -70,10 +76,7 @@ def load_points() -> pd.DataFrame:
         rows += [point_row(folder, "loading_rate=0.01") for folder in sorted(FIG2C.glob(HALF_RATE[n]))]
     rows += [point_row(FIG2C / name, setting) for name, setting in FIG2C_CHANGES.items()]
     for folder in sorted((HERE / "runs" / "points").glob("*")):
-        setting = setting_of(folder.name)
-        if setting == "base":  # a point that changes nothing in its name: sweep_preset.toml's
-            setting = "preset=paper"
-        rows.append(point_row(folder, setting))
+        rows.append(point_row(folder, "preset=paper" if folder.name in PRESET_POINTS else setting_of(folder.name)))
     return pd.DataFrame([r for r in rows if r is not None])
 
 
@@ -223,7 +226,8 @@ def write_converged(df: pd.DataFrame) -> pd.DataFrame:
     L/c at l = d/2, and ln_smooth the probe at 0.02 taken to l = 0 along a straight line in l
     through l = d/2, d/3, d/4, d/8 (whichever ran). Two other forms beside it show what the
     form moves: a line in l^2, and no extrapolation (the finest spacing run, as if ln had
-    stopped moving there). The corrections are added, as if the rate and the spacing acted independently: no
+    stopped moving there: docs/results.md quotes this one, since from d/3 to d/4 ln moves by
+    less than half a seed's standard deviation). The corrections are added, as if the rate and the spacing acted independently: no
     run tests that. At N = 40 only the anchor point ran its spacings; its correction is applied
     at every twist of N = 40 and marked so."""
     spacing = df[df["setting"].str.startswith("bead_spacing=") | (df["setting"] == "base")]
