@@ -6,7 +6,8 @@ L/R = 60). Each sweep_*.toml here changes one of these. For each setting this wr
 points (table.md), fits of ln(T_M/T_0) against H = mu_m theta^2 R / L (fig. 2(c)'s axis, theta
 and R measured after the twist) through the origin and with a free intercept
 (fits.md), the change of ln from the base point of the same twist (changes.md), ln under
-each loading rate and the holds (rates.md), the zero-rate, smooth-fibre value of each base
+each loading rate and the holds (rates.md), the probe against the holds and d/2 against d/4
+at each prestrain (prestrain.md), the zero-rate, smooth-fibre value of each base
 point (converged.md, converged.csv), and one figure (fig_convergence.png) of ln
 against H for every setting.
 
@@ -131,6 +132,7 @@ def main() -> None:
             out.write(f"| {r.N} | {r.setting} | {r.turns} | {b['H']:.3f} | {r.H:.3f} | {b['ln']:.3f} | {r.ln:.3f} | "
                       f"{r.ln - b['ln']:+.3f} | {(r.ln - b['ln']) / b['ln']:+.1%} |\n")
     write_rates(df)
+    write_prestrain(df)
     converged = write_converged(df)
     df.to_csv(HERE / "points.csv", index=False, float_format="%.6g")
     fit_table.to_csv(HERE / "fits.csv", index=False, float_format="%.6g")
@@ -196,6 +198,67 @@ def write_rates(df: pd.DataFrame) -> None:
                 f = fits(x[ok], np.array(longest)[ok])
                 out.write(f"| {n} | {f['points']} | {fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
                           f"{fmt(f['intercept'], f['intercept_se'])} |\n")
+
+
+#: the settings of prestrain.md, by prestrain and by what measures t_M at which spacing
+PRESTRAIN_COLUMNS = {"base": ("1e-3", "probe, d/2"), "bead_spacing=0.00025": ("1e-3", "probe, d/4"),
+                     "loading_schedule=holds": ("1e-3", "holds 20 L/c, d/2"),
+                     "loading_schedule=holds_hold_time=40": ("1e-3", "holds 40 L/c, d/2"),
+                     "prestrain=0.0001": ("1e-4", "probe, d/2"),
+                     "prestrain=0.0001_bead_spacing=0.00025": ("1e-4", "probe, d/4"),
+                     "prestrain=0.0001_loading_schedule=holds_hold_time=40": ("1e-4", "holds 40 L/c, d/2"),
+                     "preset=paper": ("1e-4", "holds 40 L/c, d/4 (preset)")}
+
+
+def equal_h_ratio(df: pd.DataFrame, setting: str) -> list[tuple[float, float, float, float]]:
+    """Each N = 40 point of ``setting`` against N = 20's series of it at the same H, interpolated
+    linearly between N = 20's two nearest points (none outside its H range): (H, ln at N = 40,
+    ln at N = 20, their ratio)."""
+    own = df[df["setting"] == setting]
+    low = own[own["N"] == 20].sort_values("H")
+    out = []
+    for r in own[own["N"] == 40].itertuples():
+        if len(low) >= 2 and low["H"].min() <= r.H <= low["H"].max():
+            ln20 = float(np.interp(r.H, low["H"], low["ln"]))
+            out.append((r.H, r.ln, ln20, r.ln / ln20))
+    return out
+
+
+def write_prestrain(df: pd.DataFrame) -> None:
+    """prestrain.md: ln(T_M/T_0) (and its H) of each point at prestrain 1e-3 and 1e-4, measured
+    by the probe at 0.02 per L/c or by holds of 20 or 40 L/c, at l = d/2 or d/4; fits of each series;
+    N = 40 against N = 20 at equal H for each."""
+    sub = df[df["setting"].isin(PRESTRAIN_COLUMNS)]
+    cols = [c for c in PRESTRAIN_COLUMNS if c in set(sub["setting"])]
+    with open(HERE / "prestrain.md", "w") as out:
+        out.write("ln(T_M/T_0), with H in brackets, at prestrain 1e-3 and 1e-4 (N, mu_m = 0.5, seed 1, grips): the "
+                  "probe at 0.02 per L/c or holds of 20 or 40 L/c, at l = d/2 or d/4. The probe's sliding threshold is "
+                  "10 times the elastic creep speed (c / 2) prestrain rate t / t_0, which scales with the prestrain; "
+                  "the holds' is a slip of 0.01 d over a quarter of a hold, which does not.\n\n")
+        out.write("| N | turns | " + " | ".join(f"{PRESTRAIN_COLUMNS[c][0]}: {PRESTRAIN_COLUMNS[c][1]}" for c in cols)
+                  + " |\n" + "|---" * (2 + len(cols)) + "|\n")
+        for (n, turns), g in sub.groupby(["N", "turns"]):
+            cells = []
+            for c in cols:
+                row = g[g["setting"] == c]
+                cells.append("-" if row.empty else f"{row['ln'].iloc[0]:.3f} ({row['H'].iloc[0]:.2f})")
+            out.write(f"| {n} | {turns} | " + " | ".join(cells) + " |\n")
+        out.write("\nFits of each series against H:\n\n| N | prestrain | t_M by | points | alpha (through 0) | "
+                  "slope (free) | intercept (free) |\n|---|---|---|---|---|---|---|\n")
+        for n in (20, 40):
+            for c in cols:
+                g = sub[(sub["N"] == n) & (sub["setting"] == c)]
+                if len(g) >= 2:
+                    f = fits(g["H"].to_numpy(), g["ln"].to_numpy())
+                    out.write(f"| {n} | {PRESTRAIN_COLUMNS[c][0]} | {PRESTRAIN_COLUMNS[c][1]} | {f['points']} | "
+                              f"{fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
+                              f"{fmt(f['intercept'], f['intercept_se'])} |\n")
+        out.write("\nN = 40 against N = 20 at equal H (N = 20's series interpolated linearly in H):\n\n"
+                  "| prestrain | t_M by | H | ln, N = 40 | ln, N = 20 | ratio |\n|---|---|---|---|---|---|\n")
+        for c in cols:
+            for h, ln40, ln20, ratio in equal_h_ratio(sub, c):
+                out.write(f"| {PRESTRAIN_COLUMNS[c][0]} | {PRESTRAIN_COLUMNS[c][1]} | {h:.2f} | {ln40:.3f} | "
+                          f"{ln20:.3f} | {ratio:.2f} |\n")
 
 
 #: the N = 40 point whose spacings were run (the issue's anchor near H = 2.5): its correction to
