@@ -121,3 +121,39 @@ def test_run_prints_the_quick_numerics_note_only_off_the_preset():
     assert "ln 1.900 at H = 1.53" in note and "ln 1.825 at H = 1.42" in note
     assert quick_numerics_note(load_config(preset="paper")) is None
     assert "bead_spacing" not in quick_numerics_note(load_config(overrides=["yarn.bead_spacing=2.5e-4"], preset=None))
+
+
+def test_the_ramp_prestrain_note_quotes_the_committed_probe_and_holds():
+    """issue 23: below prestrain 1e-3 the probe fires before the holds' t_M; the numbers `yarnmd run`
+    prints for it are the committed runs' (the probe's sweep and the holds' sweep, one change apart)."""
+    import json
+    from pathlib import Path
+
+    from yarnmd.loading import PROBE_AGAINST_HOLDS_AT_1E4
+
+    here = Path(__file__).resolve().parent.parent / "validation" / "convergence"
+    by_turns = {}
+    for column, sweep in enumerate(("sweep_prestrain.toml", "sweep_prestrain_holds.toml")):
+        for point in load_sweep(here / sweep).points():
+            result = here / "runs" / "points" / point.name / "result.json"
+            if result.exists():
+                assert point.config.protocol.prestrain == 1e-4 and point.config.yarn.bead_spacing == 5e-4
+                by_turns.setdefault(point.config.protocol.twist_turns, {})[column] = json.loads(result.read_text())
+    assert PROBE_AGAINST_HOLDS_AT_1E4
+    for turns, (probe, holds) in PROBE_AGAINST_HOLDS_AT_1E4.items():
+        runs = by_turns[turns]
+        assert runs[0]["config"]["protocol"]["loading_schedule"] == "probe"
+        assert runs[1]["config"]["protocol"]["loading_schedule"] == "holds"
+        assert (f"{probe:.3f}", f"{holds:.3f}") == tuple(f"{runs[c]['ln_T_M_over_T0']:.3f}" for c in (0, 1))
+        assert probe < holds  # the fact the note is about
+
+
+def test_run_notes_a_ramp_below_the_checked_prestrain_only():
+    from yarnmd.cli import ramp_prestrain_note
+
+    note = ramp_prestrain_note(load_config(overrides=["protocol.prestrain=1e-4"]))
+    assert "protocol.prestrain = 0.0001 on the 'probe' schedule" in note and "ln 1.480 against 1.712" in note
+    assert ramp_prestrain_note(load_config(overrides=["protocol.prestrain=1e-4", "protocol.loading_schedule=\"constant\""]))
+    assert ramp_prestrain_note(load_config()) is None  # 1e-3, where the probe was checked against the holds
+    assert ramp_prestrain_note(load_config(preset="paper")) is None  # the holds
+    assert ramp_prestrain_note(load_config(overrides=["protocol.prestrain=1e-4", "protocol.separation=\"displacement\""])) is None

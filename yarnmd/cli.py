@@ -181,17 +181,35 @@ def run_run(args) -> int:
         print(f"  note: at t_M the pulled fibre ends are strained by {strain:.0%} (protocol.prestrain = "
               f"{r['config']['protocol']['prestrain']:g} times t_M/t_0): the paper's fibres are "
               f"inextensible, and a stretching yarn loses twist per length; protocol.prestrain=1e-4 (the paper's) "
-              f"with a loading rate of 0.006 keeps it below 2 % (validation/twist_hold)")
+              f"strains them ten times less at the same t_M/t_0, measured with the holds (--preset paper)")
     cal = r.get("friction_calibration")
     if cal:
         print("  bead-chain friction: " + ", ".join(
             f"mu = {c['friction']:g} acts as {c['effective']:.3g} (peak {c['peak']:.3g})" for c in cal.values()))
     from .config import Config
 
-    note = quick_numerics_note(Config.from_dict(r["config"])) if r.get("fibres") != "staple" else None
-    if note:
-        print(note)
+    cfg = Config.from_dict(r["config"])
+    for note in (ramp_prestrain_note(cfg), quick_numerics_note(cfg) if r.get("fibres") != "staple" else None):
+        if note:
+            print(note)
     return 0
+
+
+def ramp_prestrain_note(cfg) -> str | None:
+    """What ``yarnmd run`` prints after a force run that loaded on a ramp (not the holds) below
+    the prestrain its sliding threshold was checked at: the measured comparison with the holds."""
+    from .loading import PROBE_AGAINST_HOLDS_AT_1E4, RAMP_CHECKED_PRESTRAIN
+
+    p = cfg.protocol
+    if p.separation != "force" or p.loading_schedule == "holds" or p.prestrain >= RAMP_CHECKED_PRESTRAIN:
+        return None
+    measured = "; ".join(f"{turns:g} turns: ln {probe:.3f} against {holds:.3f}"
+                         for turns, (probe, holds) in sorted(PROBE_AGAINST_HOLDS_AT_1E4.items()))
+    return (f"  note: protocol.prestrain = {p.prestrain:g} on the '{p.loading_schedule}' schedule, whose sliding "
+            f"threshold (sliding_factor x the elastic creep speed) scales with the prestrain: at 1e-4 it fires on a "
+            f"creep under which the yarn, held, comes to rest (N = 20, L/R = 60, mu_m = 0.5, the probe at 0.02 per L/c "
+            f"against holds of 40 L/c, {measured}; validation/convergence/prestrain.md). Below prestrain "
+            f"{RAMP_CHECKED_PRESTRAIN:g} measure t_M with protocol.loading_schedule = \"holds\" (as --preset paper does)")
 
 
 #: ``yarnmd run`` notes a fibre strain at t_M above this (5 %).

@@ -263,6 +263,16 @@ class Probe(ConstantRate):
         return {"probes": self.probe_results, "quasi_static_start_ln_t": self.ramp_ln, "settles": self.settles}
 
 
+#: The ramps' sliding threshold, ``sliding_factor`` times the elastic creep speed, scales with
+#: the prestrain; the holds' (a slip of HOLD_SLIP d) does not. Below prestrain 1e-3, where the
+#: probe was checked against the holds, it fires on a creep under which the holds see the yarn
+#: come to rest: at 1e-4 on N = 20, L/R = 60, mu_m = 0.5, l = d/2, seed 1, the probe at 0.02 per
+#: L/c and holds of 40 L/c give, by twist (turns), these ln(T_M / T_0)
+#: (validation/convergence/prestrain.md; tests/test_presets.py reads them from the committed runs).
+PROBE_AGAINST_HOLDS_AT_1E4 = {2.14: (1.480, 1.712)}
+#: ... so ``yarnmd run`` notes a ramp below this prestrain.
+RAMP_CHECKED_PRESTRAIN = 1e-3
+
 #: 'holds' schedule: the first hold is this far above t_0 in ln t; until a hold slides, each
 #: next one is twice as far above the last tension that rested.
 HOLD_FIRST_STEP = 0.25
