@@ -49,3 +49,11 @@ def test_the_smooth_fibre_value_is_the_spacing_line_at_zero(summarize):
     assert in_square > 3.05  # a curve in l read as a line in l^2 stops short of the limit
     value, used = summarize.smooth_fibre(spacings.iloc[:1], 1)
     assert np.isnan(value) and used == 1  # one spacing gives no extrapolation
+
+
+def test_equal_h_reads_the_n20_series_between_its_points_only(summarize):
+    low = pd.DataFrame({"H": [2.8, 1.5, 4.0], "ln": [3.3, 1.9, 4.1]})  # unsorted, as a group comes
+    assert summarize.at_equal_h(low, 2.15) == pytest.approx(2.6, abs=1e-12)  # halfway from 1.5 to 2.8
+    assert summarize.at_equal_h(low, 4.0) == pytest.approx(4.1)
+    assert np.isnan(summarize.at_equal_h(low, 1.49))  # below N = 20's range: no extrapolation
+    assert np.isnan(summarize.at_equal_h(low.iloc[:1], 2.8))

@@ -7,7 +7,7 @@ points (table.md), fits of ln(T_M/T_0) against H = mu_m theta^2 R / L (fig. 2(c)
 and R measured after the twist) through the origin and with a free intercept
 (fits.md), the change of ln from the base point of the same twist (changes.md), ln under
 each loading rate and the holds (rates.md), the probe against the holds and d/2 against d/4
-at each prestrain (prestrain.md), the zero-rate, smooth-fibre value of each base
+at each prestrain (prestrain.md), N = 40 against N = 20 under each setting (step.md), the zero-rate, smooth-fibre value of each base
 point (converged.md, converged.csv), and one figure (fig_convergence.png) of ln
 against H for every setting.
 
@@ -133,6 +133,7 @@ def main() -> None:
                       f"{r.ln - b['ln']:+.3f} | {(r.ln - b['ln']) / b['ln']:+.1%} |\n")
     write_rates(df)
     write_prestrain(df)
+    write_step(df)
     converged = write_converged(df)
     df.to_csv(HERE / "points.csv", index=False, float_format="%.6g")
     fit_table.to_csv(HERE / "fits.csv", index=False, float_format="%.6g")
@@ -210,24 +211,37 @@ PRESTRAIN_COLUMNS = {"base": ("1e-3", "probe, d/2"), "bead_spacing=0.00025": ("1
                      "preset=paper": ("1e-4", "holds 40 L/c, d/4 (preset)")}
 
 
-def equal_h_ratio(df: pd.DataFrame, setting: str) -> list[tuple[float, float, float, float]]:
-    """Each N = 40 point of ``setting`` against N = 20's series of it at the same H, interpolated
-    linearly between N = 20's two nearest points (none outside its H range): (H, ln at N = 40,
-    ln at N = 20, their ratio)."""
-    own = df[df["setting"] == setting]
-    low = own[own["N"] == 20].sort_values("H")
-    out = []
-    for r in own[own["N"] == 40].itertuples():
-        if len(low) >= 2 and low["H"].min() <= r.H <= low["H"].max():
-            ln20 = float(np.interp(r.H, low["H"], low["ln"]))
-            out.append((r.H, r.ln, ln20, r.ln / ln20))
-    return out
+def at_equal_h(low: pd.DataFrame, h: float) -> float:
+    """ln of N = 20's series ``low`` (columns H, ln) at ``h``, linear between its two nearest
+    points; NaN outside its H range or below two points."""
+    low = low.sort_values("H")
+    if len(low) < 2 or not low["H"].min() <= h <= low["H"].max():
+        return float("nan")
+    return float(np.interp(h, low["H"], low["ln"]))
+
+
+def write_step(df: pd.DataFrame) -> None:
+    """step.md: for every setting run at both N, each N = 40 point against N = 20 at the same twist
+    and at the same H (N = 20's series of that setting interpolated in H): one change at a time,
+    does the step in N move?"""
+    with open(HERE / "step.md", "w") as out:
+        out.write("N = 40 against N = 20 under each setting (mu_m = 0.5, seed 1): at the same nominal twist, and at "
+                  "equal H, N = 20's points of the same setting interpolated linearly in H (- outside their H range).\n\n"
+                  "| setting | turns | H, N = 20 | ln, N = 20 | H, N = 40 | ln, N = 40 | ratio, same twist | "
+                  "N = 20 at N = 40's H | ratio, equal H |\n" + "|---" * 9 + "|\n")
+        for setting, own in df.groupby("setting"):
+            low, high = own[own["N"] == 20], own[own["N"] == 40]
+            for r in high.sort_values("turns").itertuples():
+                same = low[low["turns"] == r.turns]
+                h20, ln20 = (same["H"].iloc[0], same["ln"].iloc[0]) if len(same) else (np.nan, np.nan)
+                equal = at_equal_h(low, r.H)
+                out.write(f"| {setting} | {r.turns} | {fmt(h20, digits=2)} | {fmt(ln20)} | {r.H:.2f} | {r.ln:.3f} | "
+                          f"{fmt(r.ln / ln20, digits=2)} | {fmt(equal)} | {fmt(r.ln / equal, digits=2)} |\n")
 
 
 def write_prestrain(df: pd.DataFrame) -> None:
     """prestrain.md: ln(T_M/T_0) (and its H) of each point at prestrain 1e-3 and 1e-4, measured
-    by the probe at 0.02 per L/c or by holds of 20 or 40 L/c, at l = d/2 or d/4; fits of each series;
-    N = 40 against N = 20 at equal H for each."""
+    by the probe at 0.02 per L/c or by holds of 20 or 40 L/c, at l = d/2 or d/4; fits of each series."""
     sub = df[df["setting"].isin(PRESTRAIN_COLUMNS)]
     cols = [c for c in PRESTRAIN_COLUMNS if c in set(sub["setting"])]
     with open(HERE / "prestrain.md", "w") as out:
@@ -253,12 +267,6 @@ def write_prestrain(df: pd.DataFrame) -> None:
                     out.write(f"| {n} | {PRESTRAIN_COLUMNS[c][0]} | {PRESTRAIN_COLUMNS[c][1]} | {f['points']} | "
                               f"{fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
                               f"{fmt(f['intercept'], f['intercept_se'])} |\n")
-        out.write("\nN = 40 against N = 20 at equal H (N = 20's series interpolated linearly in H):\n\n"
-                  "| prestrain | t_M by | H | ln, N = 40 | ln, N = 20 | ratio |\n|---|---|---|---|---|---|\n")
-        for c in cols:
-            for h, ln40, ln20, ratio in equal_h_ratio(sub, c):
-                out.write(f"| {PRESTRAIN_COLUMNS[c][0]} | {PRESTRAIN_COLUMNS[c][1]} | {h:.2f} | {ln40:.3f} | "
-                          f"{ln20:.3f} | {ratio:.2f} |\n")
 
 
 #: the N = 40 point whose spacings were run (the issue's anchor near H = 2.5): its correction to
