@@ -153,10 +153,15 @@ HOLDS_LONGEST_FIRST = ("loading_schedule=holds_hold_time=40", "loading_schedule=
 PROBE_RATES = {"base": 0.02, "loading_rate=0.01": 0.01, "loading_rate=0.005": 0.005}
 
 
-def zero_rate(row: pd.Series) -> float:
+#: the same at prestrain 1e-4
+PROBE_RATES_1E4 = {"prestrain=0.0001": 0.02, "prestrain=0.0001_loading_rate=0.01": 0.01,
+                   "prestrain=0.0001_loading_rate=0.005": 0.005}
+
+
+def zero_rate(row: pd.Series, rates: dict[str, float] = PROBE_RATES) -> float:
     """ln(T_M/T_0) of one point at zero rate: the straight line in the rate through the probe's
-    two slowest rates, taken to 0 (NaN below two rates)."""
-    probe = sorted((PROBE_RATES[c], row[c]) for c in PROBE_RATES if c in row and not np.isnan(row[c]))
+    two slowest rates (``rates``: setting -> rate), taken to 0 (NaN below two rates)."""
+    probe = sorted((rates[c], row[c]) for c in rates if c in row and not np.isnan(row[c]))
     if len(probe) < 2:
         return float("nan")
     (r0, ln0), (r1, ln1) = probe[:2]
@@ -206,6 +211,8 @@ PRESTRAIN_COLUMNS = {"base": ("1e-3", "probe, d/2"), "bead_spacing=0.00025": ("1
                      "loading_schedule=holds": ("1e-3", "holds 20 L/c, d/2"),
                      "loading_schedule=holds_hold_time=40": ("1e-3", "holds 40 L/c, d/2"),
                      "prestrain=0.0001": ("1e-4", "probe, d/2"),
+                     "prestrain=0.0001_loading_rate=0.01": ("1e-4", "probe 0.01, d/2"),
+                     "prestrain=0.0001_loading_rate=0.005": ("1e-4", "probe 0.005, d/2"),
                      "prestrain=0.0001_bead_spacing=0.00025": ("1e-4", "probe, d/4"),
                      "prestrain=0.0001_loading_schedule=holds_hold_time=40": ("1e-4", "holds 40 L/c, d/2"),
                      "preset=paper": ("1e-4", "holds 40 L/c, d/4 (preset)")}
@@ -246,17 +253,18 @@ def write_prestrain(df: pd.DataFrame) -> None:
     cols = [c for c in PRESTRAIN_COLUMNS if c in set(sub["setting"])]
     with open(HERE / "prestrain.md", "w") as out:
         out.write("ln(T_M/T_0), with H in brackets, at prestrain 1e-3 and 1e-4 (N, mu_m = 0.5, seed 1, grips): the "
-                  "probe at 0.02 per L/c or holds of 20 or 40 L/c, at l = d/2 or d/4. The probe's sliding threshold is "
+                  "probe at 0.02 per L/c (or the rate named) or holds of 20 or 40 L/c, at l = d/2 or d/4; 'probe to zero': the straight line in the rate through the probe's two slowest rates at 1e-4, at zero rate. The probe's sliding threshold is "
                   "10 times the elastic creep speed (c / 2) prestrain rate t / t_0, which scales with the prestrain; "
                   "the holds' is a slip of 0.01 d over a quarter of a hold, which does not.\n\n")
         out.write("| N | turns | " + " | ".join(f"{PRESTRAIN_COLUMNS[c][0]}: {PRESTRAIN_COLUMNS[c][1]}" for c in cols)
-                  + " |\n" + "|---" * (2 + len(cols)) + "|\n")
+                  + " | 1e-4: probe to zero |\n" + "|---" * (3 + len(cols)) + "|\n")
         for (n, turns), g in sub.groupby(["N", "turns"]):
             cells = []
             for c in cols:
                 row = g[g["setting"] == c]
                 cells.append("-" if row.empty else f"{row['ln'].iloc[0]:.3f} ({row['H'].iloc[0]:.2f})")
-            out.write(f"| {n} | {turns} | " + " | ".join(cells) + " |\n")
+            zero = zero_rate(g.set_index("setting")["ln"], PROBE_RATES_1E4)
+            out.write(f"| {n} | {turns} | " + " | ".join(cells) + f" | {fmt(zero)} |\n")
         out.write("\nFits of each series against H:\n\n| N | prestrain | t_M by | points | alpha (through 0) | "
                   "slope (free) | intercept (free) |\n|---|---|---|---|---|---|---|\n")
         for n in (20, 40):
