@@ -124,8 +124,8 @@ def test_run_prints_the_quick_numerics_note_only_off_the_preset():
 
 
 def test_the_ramp_prestrain_note_quotes_the_committed_probe_and_holds():
-    """issue 23: below prestrain 1e-3 the probe fires before the holds' t_M; the numbers `yarnmd run`
-    prints for it are the committed runs' (the probe's sweep and the holds' sweep, one change apart)."""
+    """issue 23: at prestrain 1e-4 the probe's t_M is not the holds'; the numbers `yarnmd run` prints
+    for it are the committed runs' (the probe's sweep and the holds' sweep, one change apart)."""
     import json
     from pathlib import Path
 
@@ -145,14 +145,16 @@ def test_the_ramp_prestrain_note_quotes_the_committed_probe_and_holds():
         assert runs[0]["config"]["protocol"]["loading_schedule"] == "probe"
         assert runs[1]["config"]["protocol"]["loading_schedule"] == "holds"
         assert (f"{probe:.3f}", f"{holds:.3f}") == tuple(f"{runs[c]['ln_T_M_over_T0']:.3f}" for c in (0, 1))
-        assert probe < holds  # the fact the note is about
+    signs = {probe < holds for probe, holds in PROBE_AGAINST_HOLDS_AT_1E4.values()}
+    assert signs == {True, False}  # "below it at one twist and above it at the next"
 
 
 def test_run_notes_a_ramp_below_the_checked_prestrain_only():
     from yarnmd.cli import ramp_prestrain_note
 
     note = ramp_prestrain_note(load_config(overrides=["protocol.prestrain=1e-4"]))
-    assert "protocol.prestrain = 0.0001 on the 'probe' schedule" in note and "ln 1.480 against 1.712" in note
+    assert "protocol.prestrain = 0.0001 on the 'probe' schedule" in note
+    assert "2.14 turns: ln 1.480 against 1.712; 3.02 turns: ln 2.930 against 2.734" in note
     assert ramp_prestrain_note(load_config(overrides=["protocol.prestrain=1e-4", "protocol.loading_schedule=\"constant\""]))
     assert ramp_prestrain_note(load_config()) is None  # 1e-3, where the probe was checked against the holds
     assert ramp_prestrain_note(load_config(preset="paper")) is None  # the holds

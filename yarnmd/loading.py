@@ -264,12 +264,13 @@ class Probe(ConstantRate):
 
 
 #: The ramps' sliding threshold, ``sliding_factor`` times the elastic creep speed, scales with
-#: the prestrain; the holds' (a slip of HOLD_SLIP d) does not. Below prestrain 1e-3, where the
-#: probe was checked against the holds, it fires on a creep under which the holds see the yarn
-#: come to rest: at 1e-4 on N = 20, L/R = 60, mu_m = 0.5, l = d/2, seed 1, the probe at 0.02 per
-#: L/c and holds of 40 L/c give, by twist (turns), these ln(T_M / T_0)
+#: the prestrain; the holds' (a slip of HOLD_SLIP d) does not. At prestrain 1e-3 the probe lies
+#: above the holds at every twist, by the rate, and its zero-rate line meets them
+#: (validation/convergence/rates.md). At 1e-4 it lies below them at the smallest twist and above
+#: at the next: on N = 20, L/R = 60, mu_m = 0.5, l = d/2, seed 1, the probe at 0.02 per L/c and
+#: holds of 40 L/c give, by twist (turns), these ln(T_M / T_0)
 #: (validation/convergence/prestrain.md; tests/test_presets.py reads them from the committed runs).
-PROBE_AGAINST_HOLDS_AT_1E4 = {2.14: (1.480, 1.712)}
+PROBE_AGAINST_HOLDS_AT_1E4 = {2.14: (1.480, 1.712), 3.02: (2.930, 2.734)}
 #: ... so ``yarnmd run`` notes a ramp below this prestrain.
 RAMP_CHECKED_PRESTRAIN = 1e-3
 
