@@ -232,6 +232,24 @@ def test_holds_double_their_step_until_one_slides_then_bisect():
     assert holds[4]["ln_t"] == pytest.approx(11 * s)  # half-way between 7 s and 15 s
 
 
+@pytest.mark.parametrize("first", [1.5, 2.9, 3.4, 5.0])
+def test_holds_from_a_first_guess_bracket_the_same_capacity_in_fewer_holds(first):
+    """protocol.hold_first_ln: the first hold at a guess of t_M, below or above it; after a rest
+    the holds step up by HOLD_FIRST_STEP, doubling; after a slide they bisect from t_0."""
+    default, _ = separate(Holds(), CapacityYarn(3.0))
+    guessed, _ = separate(Holds(), CapacityYarn(3.0), f"protocol.hold_first_ln={first}")
+    holds = guessed.schedule.results()["holds"]
+    lo, hi = guessed.schedule.results()["holds_bracket_ln_t"]
+    assert lo <= 3.0 <= hi and hi - lo <= 0.05
+    assert holds[0]["ln_t"] == first and holds[0]["from_ln_t"] == 0.0
+    if first < 3.0:
+        assert holds[0]["outcome"] == "rests" and holds[1]["ln_t"] == pytest.approx(first + HOLD_FIRST_STEP)
+    else:
+        assert holds[0]["outcome"] == "slides" and holds[1]["ln_t"] == pytest.approx(first / 2)
+    if abs(first - 3.0) < 0.5:  # a guess within 0.5 of t_M saves holds
+        assert len(holds) < len(default.schedule.results()["holds"])
+
+
 def test_each_hold_after_one_that_slid_starts_from_the_last_rested_state():
     stage, _ = separate(Holds(), CapacityYarn(3.0))
     holds = stage.schedule.results()["holds"]

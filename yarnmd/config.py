@@ -232,6 +232,10 @@ class Protocol(Section):
                               "quarter before, or run 1 d since its half", "L/c", _positive)
     hold_ln_tolerance: float = _param(0.05, "force mode, 'holds' schedule: the holds bisect until the largest tension "
                                       "that rested and the smallest that slid are this close in ln t", "", _positive)
+    hold_first_ln: float | None = _param(None, "force mode, 'holds' schedule: ln(t / t_0) of the first hold, "
+                                         "reached from t_0 (a guess of t_M, say from a quicker run); after it rests "
+                                         "the holds step up by 0.25, doubling; unset: the first hold is 0.25 above "
+                                         "t_0", "", _positive, kind=float, optional=True)
 
 
 @dataclass(frozen=True)
@@ -278,7 +282,7 @@ LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation
                 "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1,
                 "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1,
                 "protocol.probe_sliding_factor": None, "numerics.compress_dumps": True, "protocol.hold_time": 20.0,
-                "protocol.hold_ln_tolerance": 0.05}
+                "protocol.hold_ln_tolerance": 0.05, "protocol.hold_first_ln": None}
 
 SECTIONS: dict[str, type[Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

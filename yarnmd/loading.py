@@ -309,7 +309,8 @@ class Holds(LoadingSchedule):
     0.016 on the 4-fibre yarn (L = 20 d) at T = 10 L/c, 5e-4 on the default yarn (L = 150 d)
     at 20 L/c. Doubling T divides it by 4, where halving a ramp's rate halves its lag.
 
-    The targets: HOLD_FIRST_STEP above t_0, then steps doubling above the last rest until a
+    The targets: HOLD_FIRST_STEP above t_0 (or ``hold_first_ln``, a guess of t_M: then
+    HOLD_FIRST_STEP above it after it rests), then steps doubling above the last rest until a
     hold slides; then bisection in ln t between the largest tension that rested (lo) and the
     smallest that slid (hi), until hi - lo <= ``hold_ln_tolerance`` and the slide at hi came on
     a hold loaded from lo. A slide on a longer step (from further below) is loaded again from
@@ -333,10 +334,13 @@ class Holds(LoadingSchedule):
         p = sim.config.protocol
         self.hold_time, self.tolerance = p.hold_time, p.hold_ln_tolerance
         self.phase, self.rate = "hold", 0.0
-        self.lo, self.hi, self.step_ln = 0.0, None, HOLD_FIRST_STEP
+        first = p.hold_first_ln if p.hold_first_ln is not None else HOLD_FIRST_STEP
+        # after a first hold that rests, the next is HOLD_FIRST_STEP above it (the step doubles at a rest)
+        self.lo, self.hi = 0.0, None
+        self.step_ln = HOLD_FIRST_STEP if p.hold_first_ln is None else HOLD_FIRST_STEP / 2
         self.hi_from = None  # the ln t that the hold which slid at hi was loaded from
         self.holds: list[dict] = []  # each hold: its ln t, rests or slides, how long, moved fraction
-        self.start_hold(HOLD_FIRST_STEP, sim.engine.time)
+        self.start_hold(first, sim.engine.time)
 
     def start_hold(self, target: float, time: float) -> None:
         """The next hold: from ln t = lo at ``time`` (s) to ``target``."""

@@ -141,6 +141,8 @@ RANGES: dict[str, Range] = {
                                         "1e4 L/c per hold is days at N = 20"),
     "protocol.hold_ln_tolerance": Range(1e-3, 1, "numerical: below 1e-3 in ln t the bisection is finer than the "
                                                  "holds' own rate dependence; above 1 it brackets nothing"),
+    "protocol.hold_first_ln": Range(0, 10, "physical: ln t = 10 is t = 22,000 t_0, past any amplification eq. 2 "
+                                       "gives in range", low_open=True),
     # numerics
     "numerics.timestep": Range(1e-16, 1, "numerical: 0 is automatic; sqrt(m / k) = l / c of the bead chain, which "
                                          "a step must stay below (checked too), is 3e-16 s at the least l and "
@@ -203,6 +205,10 @@ def check_across(cfg) -> None:
         raise ConfigError("protocol.twist_turns", p.twist_turns,
                           f"gives a twist rate gamma = R theta / L = {gamma:.3g}; must be < 1 "
                           f"(at most {y.yarn_length / (2 * math.pi * y.radius):.3g} turns for this yarn)")
+    if p.hold_first_ln is not None and p.hold_first_ln >= math.log(p.max_tension_ratio):
+        raise ConfigError("protocol.hold_first_ln", p.hold_first_ln,
+                          f"must be below ln(protocol.max_tension_ratio) = {math.log(p.max_tension_ratio):.4g}: "
+                          "no hold goes above the cap")
     eps_r = m.rupture_strain
     if eps_r is not None and eps_r <= p.prestrain:
         raise ConfigError("material.rupture_strain", eps_r,
