@@ -60,8 +60,12 @@ def one_separation(source: Path, overrides: list[str], ranks: int) -> dict:
         chunks = chunk_cost.summary(folder)
         return {"by_phase": chunks["by_phase"], "by_ln_t": chunks["by_ln_t"], "wall_s": r["wall_time_s"]["separate"], "steps": r["steps"]["separate"],
                 "neighbor_builds": int(history["neighbor_builds"].sum()), "ln_T_M_over_T0": r["ln_T_M_over_T0"],
-                "probes": [round(p["ln_t_separated"], 2) for p in sep["probes"]],
-                "quasi_static_start_ln_t": round(sep["quasi_static_start_ln_t"], 2)}
+                "probes": [round(p["ln_t_separated"], 2) for p in sep.get("probes", [])],
+                "quasi_static_start_ln_t": sep.get("quasi_static_start_ln_t") and round(sep["quasi_static_start_ln_t"], 2),
+                # the holds schedule: each hold's ln t and outcome, and their length in L/c
+                "holds": [f"{h['ln_t']:.3f} {h['outcome']}" for h in sep.get("holds", [])],
+                "hold_transits": round(sum(h["transits"] for h in sep.get("holds", [])), 1),
+                "holds_bracket_ln_t": sep.get("holds_bracket_ln_t")}
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -85,7 +89,8 @@ def main() -> None:
             r = one_separation(source, overrides, args.np)
             runs[name].append(r)
             print(f"repeat {k + 1}: {name}: {r['wall_s']:.1f} s, {r['steps']} steps, {r['neighbor_builds']} builds, "
-                  f"probe back at {r['probes']}, ln {r['ln_T_M_over_T0']:.3f}", flush=True)
+                  f"probe back at {r['probes']}, {len(r['holds'])} holds ({r['hold_transits']} L/c), "
+                  f"ln {r['ln_T_M_over_T0']:.3f}", flush=True)
     first = next(iter(runs))
     base = statistics.median(r["wall_s"] for r in runs[first])
     rows = []
@@ -95,6 +100,8 @@ def main() -> None:
                      "repeats_wall_s": [round(r["wall_s"], 2) for r in rs], "steps": [r["steps"] for r in rs],
                      "neighbor_builds": [r["neighbor_builds"] for r in rs], "probes": rs[0]["probes"],
                      "quasi_static_start_ln_t": rs[0]["quasi_static_start_ln_t"],
+                     "holds": rs[0]["holds"], "hold_transits": [r["hold_transits"] for r in rs],
+                     "holds_bracket_ln_t": rs[0]["holds_bracket_ln_t"],
                      "chunks_of_first_repeat": {"by_phase": rs[0]["by_phase"], "by_ln_t": rs[0]["by_ln_t"]},
                      "ln_T_M_over_T0": [round(r["ln_T_M_over_T0"], 4) for r in rs],
                      f"speedup_vs_{first}": round(base / med, 3)})
