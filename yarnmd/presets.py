@@ -8,10 +8,10 @@ values themselves.
 
 ``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
 prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
-supports so far. The study is not finished: d/8 at N = 40, prestrain 1e-4 at N = 40 and apart
-from the holds and d/4, and the contact modulus at N = 40 are still to be measured (the contact
-modulus, x0.25 and x4 at N = 20, moved ln by about a seed's scatter and stays at 1e9 Pa); each
-value below says what it rests on. One point ran with it: N = 20, mu_m = 0.5, 2.14 turns, ln
+supports so far. The study is not finished: d/8 at N = 40 and any spacing under the holds at
+prestrain 1e-4 beyond d/4 are still to be measured (the contact modulus, x0.25 and x4, moved ln
+by -3.6 % and +6.6 % at N = 20 and -2.6 % and +3.8 % at N = 40, 3.02 turns, about a seed's
+scatter, and stays at 1e9 Pa); each value below says what it rests on. One point ran with it: N = 20, mu_m = 0.5, 2.14 turns, ln
 1.825 at H = 1.42 in 43 min on one rank (validation/convergence, ``QUICK_AGAINST_PAPER``, which
 ``yarnmd run`` prints after a run off the preset's numerics: yarnmd.cli.quick_numerics_note).
 """
@@ -44,11 +44,14 @@ PAPER = Preset(
         ("yarn.bead_spacing=2.5e-4", "l = d/4: at N = 20, mu_m = 0.5, d/4 takes ln 10 % and 8 % below d/2 "
                                      "at 2.14 and 3.02 turns, 0.03 and 0.04 below d/3 "
                                      "(validation/convergence/changes.md); N = 40: 4.3 % below d/2, 0.8 % below d/3; "
-                                     "d/8 at N = 20, 2.14 turns: 0.07 below d/4"),
+                                     "d/8 at N = 20, 2.14 turns: 0.07 below d/4 (all on the probe at prestrain "
+                                     "1e-3; under the holds at 1e-4, N = 20, 2.14 turns, d/4 lies 0.11 above d/2)"),
         ("protocol.twist_hold=\"grips\"", "the twist held under load, as in the experiments' jaws"),
         ("protocol.loading_schedule=\"holds\"", "a t_M free of the loading rate: the largest tension under "
                                                 "which the yarn comes to rest (the probe's t_M falls by "
-                                                "0.12 to 0.26 in ln per halving of its rate)"),
+                                                "0.12 to 0.26 in ln per halving of its rate; at prestrain 1e-4, "
+                                                "N = 20, d/2 it lies 0.23 below the holds at 2.14 turns and 0.20 "
+                                                "above them at 3.02: validation/convergence/prestrain.md)"),
         ("protocol.hold_time=40", "at N = 20, H = 5.06 holds of 40 L/c give ln 4.616, the probe's rates "
                                   "extrapolated to zero 4.615, holds of 20 L/c 4.475 "
                                   "(validation/convergence/rates.md)"),
