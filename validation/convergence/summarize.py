@@ -244,6 +244,17 @@ def write_step(df: pd.DataFrame) -> None:
                 equal = at_equal_h(low, r.H)
                 out.write(f"| {setting} | {r.turns} | {fmt(h20, digits=2)} | {fmt(ln20)} | {r.H:.2f} | {r.ln:.3f} | "
                           f"{fmt(r.ln / ln20, digits=2)} | {fmt(equal)} | {fmt(r.ln / equal, digits=2)} |\n")
+        out.write("\nOver the three seeds (fig2c's seed 1 and sweep_seeds_n*.toml's 2 and 3; probe at 0.02, d/2, "
+                  "prestrain 1e-3), at each twist that all three ran at both N: mean +- standard deviation.\n\n"
+                  "| turns | H, N = 20 | ln, N = 20 | H, N = 40 | ln, N = 40 | ratio of the means |\n|---|---|---|---|---|---|\n")
+        seeds = df[df["setting"].isin(["base", "seed=2", "seed=3"])]
+        for turns, g in seeds.groupby("turns"):
+            per_n = {n: g[g["N"] == n] for n in (20, 40)}
+            if any(len(x) < 3 for x in per_n.values()):
+                continue
+            (a, b) = per_n[20], per_n[40]
+            out.write(f"| {turns} | {a['H'].mean():.2f} | {a['ln'].mean():.3f} +- {a['ln'].std():.3f} | {b['H'].mean():.2f} | "
+                      f"{b['ln'].mean():.3f} +- {b['ln'].std():.3f} | {b['ln'].mean() / a['ln'].mean():.2f} |\n")
 
 
 def write_prestrain(df: pd.DataFrame) -> None:
