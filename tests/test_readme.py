@@ -123,6 +123,7 @@ def test_the_docs_quote_the_committed_four_fibre_numbers():
     "agree with each other to 1 to 2 %",  # one point differs by 6.3 %
     "the N trend is ten times that",     # seeds were varied at N = 20 only
     "both give ln(T_M/T_0) = 1.109",     # 1.109 is a yarnmd 0.1.0 yarn, not the default yarn
+    "curve is straight with a slope of 1.17",  # the probe at prestrain 1e-4; the holds bend (prestrain.md)
 ])
 def test_the_statements_issue_23_refuted_are_gone(statement):
     for page in [README, *sorted((ROOT / "docs").rglob("*.md"))]:
@@ -138,3 +139,19 @@ def test_the_readme_alphas_are_the_fig2c_campaigns():
         alpha, error = float(cells[3]), float(cells[4])
         quoted.append(f"{alpha:.2f} +- {error:.2f}")
     assert "| alpha (the paper: 0.85) | " + " | ".join(quoted) + " |" in readme()
+
+
+def test_the_readme_quotes_the_committed_convergence_fits():
+    """Issue 23, point 6: the fits the README quotes are the ones validation/convergence/summarize.py
+    wrote from the committed points (converged.md's finest-spacing form, prestrain.md's holds at 1e-4)."""
+    folder = ROOT / "validation" / "convergence"
+
+    def fit(text, row_start):
+        cells = [c.strip() for c in re.search(rf"^\| {re.escape(row_start)} \|(.*)$", text, flags=re.M)[1].split("|")]
+        slope, intercept = (c.split(" +- ") for c in cells[-3:-1])
+        return slope[0], intercept
+
+    slope, (intercept, error) = fit((folder / "converged.md").read_text(), "20 | finest spacing")
+    assert f"ln = {slope} H + {intercept} (+- {error};" in readme()
+    slope, (intercept, error) = fit((folder / "prestrain.md").read_text(), "20 | 1e-4 | holds 40 L/c, d/2")
+    assert f"ln = {slope} H + {intercept} (+- {error})" in readme()
