@@ -215,6 +215,8 @@ PRESTRAIN_COLUMNS = {"base": ("1e-3", "probe, d/2"), "bead_spacing=0.00025": ("1
                      "prestrain=0.0001_loading_rate=0.005": ("1e-4", "probe 0.005, d/2"),
                      "prestrain=0.0001_bead_spacing=0.00025": ("1e-4", "probe, d/4"),
                      "prestrain=0.0001_loading_schedule=holds_hold_time=40": ("1e-4", "holds 40 L/c, d/2"),
+                     "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.000333333":
+                         ("1e-4", "holds 40 L/c, d/3"),
                      "preset=paper": ("1e-4", "holds 40 L/c, d/4 (preset)")}
 
 
@@ -276,6 +278,18 @@ def write_prestrain(df: pd.DataFrame) -> None:
                 cells.append("-" if row.empty else f"{row['ln'].iloc[0]:.3f} ({row['H'].iloc[0]:.2f})")
             zero = zero_rate(g.set_index("setting")["ln"], PROBE_RATES_1E4)
             out.write(f"| {n} | {turns} | " + " | ".join(cells) + f" | {fmt(zero)} |\n")
+        holds = "prestrain=0.0001_loading_schedule=holds_hold_time=40"
+        seeds = df[df["setting"].isin([holds, f"{holds}_seed=2", f"{holds}_seed=3"])]
+        if seeds["setting"].nunique() > 1:
+            out.write("\nThe holds of 40 L/c at 1e-4, d/2, over the seeds (sweep_prestrain_holds_seeds.toml):\n\n"
+                      "| N | turns | seeds | ln of each (seed 1, 2, 3) | H, mean | ln, mean +- standard deviation |\n"
+                      "|---|---|---|---|---|---|\n")
+            for (n, turns), g in seeds.groupby(["N", "turns"]):
+                g = g.sort_values("setting")
+                if len(g) < 2:
+                    continue
+                out.write(f"| {n} | {turns} | {len(g)} | {', '.join(f'{x:.3f}' for x in g['ln'])} | {g['H'].mean():.2f} | "
+                          f"{g['ln'].mean():.3f} +- {g['ln'].std():.3f} |\n")
         out.write("\nFits of each series against H:\n\n| N | prestrain | t_M by | points | alpha (through 0) | "
                   "slope (free) | intercept (free) |\n|---|---|---|---|---|---|---|\n")
         for n in (20, 40):
