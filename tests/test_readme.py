@@ -155,3 +155,26 @@ def test_the_readme_quotes_the_committed_convergence_fits():
     assert f"ln = {slope} H + {intercept} (+- {error};" in readme()
     slope, (intercept, error) = fit((folder / "prestrain.md").read_text(), "20 | 1e-4 | holds 40 L/c, d/2")
     assert f"ln = {slope} H + {intercept} (+- {error})" in readme()
+
+
+def test_the_readme_step_table_is_step_md():
+    """Issue 23's done-when: the README shows a discriminating experiment for every candidate
+    cause at N = 40 as well as N = 20; each ratio it quotes is validation/convergence/step.md's."""
+    step = (ROOT / "validation" / "convergence" / "step.md").read_text()
+    rows = {}
+    for line in step.splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 9 and cells[1].replace(".", "").isdigit():
+            rows[(cells[0], float(cells[1]))] = {"same": cells[6], "equal": cells[8]}
+    equal = lambda setting: rows[(setting, 3.02)]["equal"]  # noqa: E731
+    text = readme()
+    assert f"| none | (the probe at 0.02 per L/c, d/2, prestrain 1e-3, 1e9 Pa, grips, phi = 0.8) | {equal('base')} |" in text
+    assert f"| {equal('bead_spacing=0.000333333')}; {equal('bead_spacing=0.00025')} |" in text
+    assert f"| {equal('loading_schedule=holds')}; {equal('loading_rate=0.01')} |" in text
+    assert f"| {equal('contact_modulus=2.5e+08')}; {equal('contact_modulus=4e+09')} |" in text
+    assert f"| {equal('twist_hold=azimuth')} |" in text
+    assert f"| prestrain | 1e-4, with holds of 40 L/c | {equal('prestrain=0.0001_loading_schedule=holds_hold_time=40')} |" in text
+    packing, base = rows[("packing_fraction=0.9", 2.14)]["same"], rows[("base", 2.14)]["same"]
+    assert f"| {packing} (phi = 0.8: {base}) |" in text
+    seeds = re.findall(r"^\| (2\.14|3\.7) \|.*\| ([0-9.]+) \|$", step, flags=re.M)
+    assert f"it is {dict(seeds)['2.14']} at\nH = 1.5 and {dict(seeds)['3.7']} at H = 4.0" in text
