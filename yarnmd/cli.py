@@ -209,7 +209,8 @@ def ramp_prestrain_note(cfg) -> str | None:
             f"threshold (sliding_factor x the elastic creep speed) scales with the prestrain: at 1e-4 its t_M is not "
             f"the rate-free one, below it at one twist and above it at the next (N = 20, L/R = 60, mu_m = 0.5, the "
             f"probe at 0.02 per L/c against holds of 40 L/c, {measured}; validation/convergence/prestrain.md). "
-            f"Below prestrain {RAMP_CHECKED_PRESTRAIN:g} measure t_M with protocol.loading_schedule = \"holds\" (as --preset paper does)")
+            f"Below prestrain {RAMP_CHECKED_PRESTRAIN:g} measure t_M with protocol.loading_schedule = \"holds\" "
+            f"(as --preset paper does)")
 
 
 #: ``yarnmd run`` notes a fibre strain at t_M above this (5 %).
