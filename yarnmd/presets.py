@@ -8,8 +8,8 @@ values themselves.
 
 ``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
 prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
-supports so far. The study is not finished: d/8 at N = 40 and any spacing under the holds at
-prestrain 1e-4 beyond d/4 are still to be measured (the contact modulus, x0.25 and x4, moved ln
+supports so far. The study is not finished: d/8 at N = 40, and the spacing under the holds at
+prestrain 1e-4 at more than one twist, are still to be measured (the contact modulus, x0.25 and x4, moved ln
 by -3.6 % and +6.6 % at N = 20 and -2.6 % and +3.8 % at N = 40, 3.02 turns, about a seed's
 scatter, and stays at 1e9 Pa); each value below says what it rests on. One point ran with it: N = 20, mu_m = 0.5, 2.14 turns, ln
 1.825 at H = 1.42 in 43 min on one rank (validation/convergence, ``QUICK_AGAINST_PAPER``, which
@@ -45,7 +45,8 @@ PAPER = Preset(
                                      "at 2.14 and 3.02 turns, 0.03 and 0.04 below d/3 "
                                      "(validation/convergence/changes.md); N = 40: 4.3 % below d/2, 0.8 % below d/3; "
                                      "d/8 at N = 20, 2.14 turns: 0.07 below d/4 (all on the probe at prestrain "
-                                     "1e-3; under the holds at 1e-4, N = 20, 2.14 turns, d/4 lies 0.11 above d/2)"),
+                                     "1e-3; under the holds at 1e-4, N = 20, 2.14 turns: d/2 1.712, d/3 and d/4 the same "
+                                     "bracket [1.80, 1.85], validation/convergence/prestrain.md)"),
         ("protocol.twist_hold=\"grips\"", "the twist held under load, as in the experiments' jaws"),
         ("protocol.loading_schedule=\"holds\"", "a t_M free of the loading rate: the largest tension under "
                                                 "which the yarn comes to rest (the probe's t_M falls by "
