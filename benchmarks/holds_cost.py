@@ -58,22 +58,22 @@ def runs() -> pd.DataFrame:
         transits = sum(h["transits"] for h in sep["holds"])
         rows.append({"N": c["yarn"]["n_fibres"], "turns": c["protocol"]["twist_turns"],
                      "l_over_d": round(c["yarn"]["fibre_diameter"] / c["yarn"]["bead_spacing"]),
-                     "prestrain": c["protocol"]["prestrain"], "hold_time": sep["hold_time"],
+                     "prestrain": c["protocol"]["prestrain"], "hold_time": sep["hold_time"], "seed": c["yarn"]["seed"],
                      "ln": r["ln_T_M_over_T0"], "holds": len(sep["holds"]), "transits": transits, **split,
                      "separate_s": r["wall_time_s"]["separate"],
                      "total_s": sum(r["wall_time_s"].values()),
                      "s_per_transit": r["wall_time_s"]["separate"] / transits,
                      "run": str(Path(path).parent.relative_to(ROOT))})
-    return pd.DataFrame(rows).sort_values(["N", "l_over_d", "prestrain", "hold_time", "turns"])
+    return pd.DataFrame(rows).sort_values(["N", "l_over_d", "prestrain", "hold_time", "seed", "turns"])
 
 
 def main() -> None:
     t = runs()
-    print("| N | d/l | prestrain | hold (L/c) | turns | ln | holds | transits | climb | search | confirm "
+    print("| N | d/l | prestrain | hold (L/c) | seed | turns | ln | holds | transits | climb | search | confirm "
           "| separation (min) | s per L/c | whole run (min) |")
-    print("|---" * 14 + "|")
+    print("|---" * 15 + "|")
     for r in t.itertuples():
-        print(f"| {r.N} | {r.l_over_d} | {r.prestrain:g} | {r.hold_time:g} | {r.turns} | {r.ln:.3f} | {r.holds} | "
+        print(f"| {r.N} | {r.l_over_d} | {r.prestrain:g} | {r.hold_time:g} | {r.seed} | {r.turns} | {r.ln:.3f} | {r.holds} | "
               f"{r.transits:.0f} | {r.climb / r.transits:.0%} | {r.search / r.transits:.0%} | "
               f"{r.confirm / r.transits:.0%} | {r.separate_s / 60:.1f} | {r.s_per_transit:.2f} | {r.total_s / 60:.1f} |")
     total = t[["climb", "search", "confirm"]].sum()
