@@ -6,10 +6,10 @@ L/R = 60). Each sweep_*.toml here changes one of these. For each setting this wr
 points (table.md), fits of ln(T_M/T_0) against H = mu_m theta^2 R / L (fig. 2(c)'s axis, theta
 and R measured after the twist) through the origin and with a free intercept
 (fits.md), the change of ln from the base point of the same twist (changes.md), ln under
-each loading rate and the holds (rates.md), the probe against the holds and d/2 against d/4
-at each prestrain (prestrain.md), N = 40 against N = 20 under each setting (step.md), the zero-rate, smooth-fibre value of each base
-point (converged.md, converged.csv), and one figure (fig_convergence.png) of ln
-against H for every setting.
+each loading rate and the holds (rates.md), the probe against the holds and the spacings at
+each prestrain (prestrain.md), N = 40 against N = 20 under each setting (step.md), the
+zero-rate, smooth-fibre value of each base point (converged.md, converged.csv), and one
+figure (fig_convergence.png) of ln against H for every setting.
 
     python validation/convergence/summarize.py
 """
@@ -261,14 +261,17 @@ def write_step(df: pd.DataFrame) -> None:
 
 def write_prestrain(df: pd.DataFrame) -> None:
     """prestrain.md: ln(T_M/T_0) (and its H) of each point at prestrain 1e-3 and 1e-4, measured
-    by the probe at 0.02 per L/c or by holds of 20 or 40 L/c, at l = d/2 or d/4; fits of each series."""
+    by the probe (at 0.02 per L/c, or slower) or by holds of 20 or 40 L/c, at l = d/2, d/3 or d/4;
+    the holds' seed scatter at 1e-4; fits of each series."""
     sub = df[df["setting"].isin(PRESTRAIN_COLUMNS)]
     cols = [c for c in PRESTRAIN_COLUMNS if c in set(sub["setting"])]
     with open(HERE / "prestrain.md", "w") as out:
         out.write("ln(T_M/T_0), with H in brackets, at prestrain 1e-3 and 1e-4 (N, mu_m = 0.5, seed 1, grips): the "
-                  "probe at 0.02 per L/c (or the rate named) or holds of 20 or 40 L/c, at l = d/2 or d/4; 'probe to zero': the straight line in the rate through the probe's two slowest rates at 1e-4, at zero rate. The probe's sliding threshold is "
-                  "10 times the elastic creep speed (c / 2) prestrain rate t / t_0, which scales with the prestrain; "
-                  "the holds' is a slip of 0.01 d over a quarter of a hold, which does not.\n\n")
+                  "probe at 0.02 per L/c (or the rate named) or holds of 20 or 40 L/c, at l = d/2, d/3 or d/4; "
+                  "'probe to zero': the straight line in the rate through the probe's two slowest rates at 1e-4, "
+                  "at zero rate. The probe's sliding threshold is 10 times the elastic creep speed (c / 2) "
+                  "prestrain rate t / t_0, which scales with the prestrain; the holds' is a slip of 0.01 d over a "
+                  "quarter of a hold, which does not.\n\n")
         out.write("| N | turns | " + " | ".join(f"{PRESTRAIN_COLUMNS[c][0]}: {PRESTRAIN_COLUMNS[c][1]}" for c in cols)
                   + " | 1e-4: probe to zero |\n" + "|---" * (3 + len(cols)) + "|\n")
         for (n, turns), g in sub.groupby(["N", "turns"]):
