@@ -334,10 +334,11 @@ class Holds(LoadingSchedule):
         p = sim.config.protocol
         self.hold_time, self.tolerance = p.hold_time, p.hold_ln_tolerance
         self.phase, self.rate = "hold", 0.0
-        first = p.hold_first_ln if p.hold_first_ln is not None else HOLD_FIRST_STEP
-        # after a first hold that rests, the next is HOLD_FIRST_STEP above it (the step doubles at a rest)
+        if p.hold_first_ln is None:
+            first, self.step_ln = HOLD_FIRST_STEP, HOLD_FIRST_STEP
+        else:  # after a first guess that rests, the next hold is HOLD_FIRST_STEP above it (a rest doubles the step)
+            first, self.step_ln = p.hold_first_ln, HOLD_FIRST_STEP / 2
         self.lo, self.hi = 0.0, None
-        self.step_ln = HOLD_FIRST_STEP if p.hold_first_ln is None else HOLD_FIRST_STEP / 2
         self.hi_from = None  # the ln t that the hold which slid at hi was loaded from
         self.holds: list[dict] = []  # each hold: its ln t, rests or slides, how long, moved fraction
         self.start_hold(first, sim.engine.time)

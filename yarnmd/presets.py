@@ -9,10 +9,10 @@ values themselves.
 ``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
 prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
 supports so far. The study is not finished: d/8 at N = 40, and the spacing under the holds at
-prestrain 1e-4 at more than one twist, are still to be measured (the contact modulus, x0.25 and x4, moved ln
-by -3.6 % and +6.6 % at N = 20 and -2.6 % and +3.8 % at N = 40, 3.02 turns, about a seed's
-scatter, and stays at 1e9 Pa); each value below says what it rests on. One point ran with it: N = 20, mu_m = 0.5, 2.14 turns, ln
-1.825 at H = 1.42 in 43 min on one rank (validation/convergence, ``QUICK_AGAINST_PAPER``, which
+prestrain 1e-4 at more than one twist, are still to be measured (the contact modulus, x0.25
+and x4, moved ln by -3.6 % and +6.6 % at N = 20 and -2.6 % and +3.8 % at N = 40, 3.02 turns,
+about a seed's scatter, and stays at 1e9 Pa); each value below says what it rests on. One
+point ran with it: N = 20, mu_m = 0.5, 2.14 turns, ln 1.825 at H = 1.42 in 43 min on one rank (validation/convergence, ``QUICK_AGAINST_PAPER``, which
 ``yarnmd run`` prints after a run off the preset's numerics: yarnmd.cli.quick_numerics_note).
 """
 
@@ -40,7 +40,9 @@ PAPER = Preset(
     values=(
         ("yarn.length_over_radius=60", "the paper's fig. 2(c) (every fig2c series)"),
         ("protocol.prestrain=1e-4", "the paper's t_0 (fig2c used 1e-3; there the pulled fibres strain "
-                                    "16 to 29 % at t_M at N >= 40, which bends ln(H) by itself)"),
+                                    "16 to 29 % at t_M at N >= 40; under the holds at N = 20 ln(H) bends "
+                                    "and keeps its intercept at either prestrain: "
+                                    "validation/convergence/prestrain.md)"),
         ("yarn.bead_spacing=2.5e-4", "l = d/4: at N = 20, mu_m = 0.5, d/4 takes ln 10 % and 8 % below d/2 "
                                      "at 2.14 and 3.02 turns, 0.03 and 0.04 below d/3 "
                                      "(validation/convergence/changes.md); N = 40: 4.3 % below d/2, 0.8 % below d/3; "

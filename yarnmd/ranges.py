@@ -79,6 +79,7 @@ _RATE = ("physical: below 1e-4 per L/c a separation takes over 1e4 L/c (quasi-st
          "tension grows e^10-fold within one sound transit, an impact and not a traction test")
 _DAMPING = ("run time: a damping ratio of 100 overdamps the slowest mode, which then creeps for about 100 "
             "of its periods")
+_LN_T = "physical: ln t = 10 is t = 22,000 t_0, past any amplification eq. 2 gives in range"
 
 #: The range of every numeric key, by ``section.key``; the unit is the field's.
 RANGES: dict[str, Range] = {
@@ -133,16 +134,14 @@ RANGES: dict[str, Range] = {
                                         low_open=True),
     "protocol.separation_damping": Range(0, 100, _DAMPING),
     "protocol.probe_loading_rate": Range(1e-4, 10, _RATE),
-    "protocol.probe_margin": Range(0, 10, "physical: ln t = 10 is t = 22,000 t_0, past any amplification eq. 2 "
-                                          "gives in range", low_open=True),
+    "protocol.probe_margin": Range(0, 10, _LN_T, low_open=True),
     "protocol.probe_max_strain": Range(0, 1, "physical: a fibre strain of 100 %", low_open=True),
     "protocol.probe_sliding_factor": Range(1, 1000, "numerical: as sliding_factor"),
     "protocol.hold_time": Range(1, 1e4, "run time: a hold shorter than a transit cannot tell resting from creeping; "
                                         "1e4 L/c per hold is days at N = 20"),
     "protocol.hold_ln_tolerance": Range(1e-3, 1, "numerical: below 1e-3 in ln t the bisection is finer than the "
                                                  "holds' own rate dependence; above 1 it brackets nothing"),
-    "protocol.hold_first_ln": Range(0, 10, "physical: ln t = 10 is t = 22,000 t_0, past any amplification eq. 2 "
-                                       "gives in range", low_open=True),
+    "protocol.hold_first_ln": Range(0, 10, _LN_T, low_open=True),
     # numerics
     "numerics.timestep": Range(1e-16, 1, "numerical: 0 is automatic; sqrt(m / k) = l / c of the bead chain, which "
                                          "a step must stay below (checked too), is 3e-16 s at the least l and "
