@@ -48,7 +48,7 @@ def test_set_and_a_config_file_override_the_preset(tmp_path):
     file = tmp_path / "my.toml"
     file.write_text("[protocol]\nprestrain = 1e-3\n")
     mine = load_config(file, preset="paper")
-    assert mine.protocol.prestrain == 1e-3 and mine.yarn.bead_spacing == 2.5e-4  # key by key
+    assert mine.protocol.prestrain == 1e-3 and mine.yarn.bead_spacing == pytest.approx(1e-3 / 3)  # key by key
     assert mine.protocol.loading_schedule == "holds"
 
 
@@ -79,7 +79,7 @@ def test_a_sweep_starts_from_its_preset(tmp_path):
                      '[vary]\n"protocol.twist_turns" = [0, 1]\n')
     points = load_sweep(sweep).points()
     assert [p.config.protocol.prestrain for p in points] == [1e-4, 1e-4]
-    assert [p.config.yarn.bead_spacing for p in points] == [2.5e-4, 2.5e-4]
+    assert [p.config.yarn.bead_spacing for p in points] == [pytest.approx(1e-3 / 3)] * 2
 
 
 def test_a_sweep_with_an_unknown_preset_is_refused_naming_its_field(tmp_path):
@@ -98,7 +98,8 @@ def test_the_quick_numerics_note_quotes_the_committed_comparison():
 
     root = Path(__file__).resolve().parent.parent / "validation"
     runs = {"quick": root / "fig2c/runs/points/n_fibres=20_friction=0.5_twist_turns=2.14_05143e09",
-            "paper": root / "convergence/runs/points/n_fibres=20_twist_turns=2.14_8699ca9b"}
+            "paper": root / "convergence/runs/points/n_fibres=20_prestrain=0.0001_loading_schedule=holds_hold_time=40_"
+                             "bead_spacing=0.000333333_twist_turns=2.14_4a00f6bd"}
     for which, folder in runs.items():
         r = json.loads((folder / "result.json").read_text())
         ln, h, minutes = QUICK_AGAINST_PAPER[which]
@@ -106,11 +107,14 @@ def test_the_quick_numerics_note_quotes_the_committed_comparison():
         assert f"{h:.2f}" == f"{r['H_mu_m']:.2f}"
         assert f"{minutes:.0f}" == f"{sum(r['wall_time_s'].values()) / 60:.0f}"
     paper = load_config(preset="paper")
-    assert paper.yarn.bead_spacing == 2.5e-4 and paper.protocol.loading_schedule == "holds"
+    assert paper.yarn.bead_spacing == pytest.approx(1e-3 / 3) and paper.protocol.loading_schedule == "holds"
     r = json.loads((runs["paper"] / "result.json").read_text())
     for key in ("bead_spacing", "prestrain", "loading_schedule", "hold_time"):
         section = "yarn" if key == "bead_spacing" else "protocol"
         assert r["config"][section][key] == getattr(getattr(paper, section), key)
+    point = load_config(overrides=["numerics.dump_interval=0", "material.friction=0.5", "yarn.n_fibres=20",
+                                   "protocol.twist_turns=2.14"], preset="paper")
+    assert r["config_hash"] == config_hash(point)  # the committed point is the preset's, value by value
 
 
 def test_run_prints_the_quick_numerics_note_only_off_the_preset():
@@ -120,7 +124,8 @@ def test_run_prints_the_quick_numerics_note_only_off_the_preset():
     assert all(key in note for key in ("bead_spacing", "prestrain", "loading_schedule", "hold_time"))
     assert "ln 1.900 at H = 1.53" in note and "ln 1.825 at H = 1.42" in note
     assert quick_numerics_note(load_config(preset="paper")) is None
-    assert "bead_spacing" not in quick_numerics_note(load_config(overrides=["yarn.bead_spacing=2.5e-4"], preset=None))
+    assert "bead_spacing" not in quick_numerics_note(load_config(overrides=["yarn.bead_spacing=3.333e-4"], preset=None))
+    assert "bead_spacing" in quick_numerics_note(load_config(overrides=["yarn.bead_spacing=2.5e-4"], preset=None))
 
 
 def test_the_ramp_prestrain_note_quotes_the_committed_probe_and_holds():

@@ -223,10 +223,15 @@ def quick_numerics_note(cfg) -> str | None:
     from .config import parse_override
     from .presets import NUMERICS, PAPER, QUICK_AGAINST_PAPER
 
+    def same(mine, theirs) -> bool:  # 3.333e-4 is the preset's d/3 (1e-3 / 3) as a user writes it
+        if isinstance(mine, float) and isinstance(theirs, float):
+            return math.isclose(mine, theirs, rel_tol=1e-3)
+        return mine == theirs
+
     differs = []
     for text in PAPER.overrides:
         section, key, value = parse_override(text)
-        if f"{section}.{key}" in NUMERICS and getattr(getattr(cfg, section), key) != value:
+        if f"{section}.{key}" in NUMERICS and not same(getattr(getattr(cfg, section), key), value):
             differs.append(key)
     if not differs:
         return None

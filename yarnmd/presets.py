@@ -12,8 +12,10 @@ supports so far. The study is not finished: d/8 at N = 40, and the spacing under
 prestrain 1e-4 at more than one twist, are still to be measured (the contact modulus, x0.25
 and x4, moved ln by -3.6 % and +6.6 % at N = 20 and -2.6 % and +3.8 % at N = 40, 3.02 turns,
 about a seed's scatter, and stays at 1e9 Pa); each value below says what it rests on. One
-point ran with it: N = 20, mu_m = 0.5, 2.14 turns, ln 1.825 at H = 1.42 in 43 min on one rank (validation/convergence, ``QUICK_AGAINST_PAPER``, which
-``yarnmd run`` prints after a run off the preset's numerics: yarnmd.cli.quick_numerics_note).
+point at N = 20, mu_m = 0.5, 2.14 turns gives ln 1.825 at H = 1.42 in 21 min on one rank
+(validation/convergence, ``QUICK_AGAINST_PAPER``, which ``yarnmd run`` prints after a run off the
+preset's numerics: yarnmd.cli.quick_numerics_note); fig. 2(c) under the preset is
+validation/convergence/sweep_fig2c_preset.toml.
 """
 
 from __future__ import annotations
@@ -43,12 +45,13 @@ PAPER = Preset(
                                     "16 to 29 % at t_M at N >= 40; under the holds at N = 20 ln(H) bends "
                                     "and keeps its intercept at either prestrain: "
                                     "validation/convergence/prestrain.md)"),
-        ("yarn.bead_spacing=2.5e-4", "l = d/4: at N = 20, mu_m = 0.5, d/4 takes ln 10 % and 8 % below d/2 "
-                                     "at 2.14 and 3.02 turns, 0.03 and 0.04 below d/3 "
-                                     "(validation/convergence/changes.md); N = 40: 4.3 % below d/2, 0.8 % below d/3; "
-                                     "d/8 at N = 20, 2.14 turns: 0.07 below d/4 (all on the probe at prestrain "
-                                     "1e-3; under the holds at 1e-4, N = 20, 2.14 turns: d/2 1.712, d/3 and d/4 the same "
-                                     "bracket [1.80, 1.85], validation/convergence/prestrain.md)"),
+        ("yarn.bead_spacing=3.3333333333333335e-4",
+         "l = d/3, as close to d/4 as a seed's scatter resolves, at half its cost: under the holds at "
+         "prestrain 1e-4 (N = 20, 2.14 turns) d/2 gives ln 1.712, d/3 and d/4 the same ten holds and "
+         "bracket [1.80, 1.85] in 21 and 43 min, against a seed scatter of 0.11 "
+         "(validation/convergence/prestrain.md); on the probe at 1e-3, d/4 lies 0.03 and 0.04 below d/3 "
+         "at N = 20 (2.14 and 3.02 turns) and 0.8 % below it at N = 40, d/8 0.07 below d/4 at N = 20 "
+         "(validation/convergence/changes.md). Until stop 31 the preset took d/4"),
         ("protocol.twist_hold=\"grips\"", "the twist held under load, as in the experiments' jaws"),
         ("protocol.loading_schedule=\"holds\"", "a t_M free of the loading rate: the largest tension under "
                                                 "which the yarn comes to rest (the probe's t_M falls by "
@@ -71,5 +74,5 @@ NUMERICS = ("yarn.bead_spacing", "protocol.prestrain", "protocol.loading_schedul
 #: N = 20, L/R = 60, mu_m = 0.5, seed 1, 2.14 turns; tests/test_presets.py reads each number from
 #: the committed result.json files): (ln(T_M/T_0), H = mu_m theta^2 R / L, minutes on one rank)
 #: with l = d/2, prestrain 1e-3 and the probe at 0.02 per L/c (fig2c's point), and with the preset.
-QUICK_AGAINST_PAPER = {"quick": (1.900, 1.53, 1.7), "paper": (1.825, 1.42, 43)}
+QUICK_AGAINST_PAPER = {"quick": (1.900, 1.53, 1.7), "paper": (1.825, 1.42, 21)}
 
