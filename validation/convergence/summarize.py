@@ -7,7 +7,8 @@ points (table.md), fits of ln(T_M/T_0) against H = mu_m theta^2 R / L (fig. 2(c)
 and R measured after the twist) through the origin and with a free intercept
 (fits.md), the change of ln from the base point of the same twist (changes.md), ln under
 each loading rate and the holds (rates.md), the probe against the holds and the spacings at
-each prestrain (prestrain.md), N = 40 against N = 20 under each setting (step.md), the
+each prestrain (prestrain.md), N = 40 against N = 20 under each setting (step.md), fig. 2(c)
+under `--preset paper` against issue 23's done-when (preset.md, fig_preset.png), the
 zero-rate, smooth-fibre value of each base point (converged.md, converged.csv), and one
 figure (fig_convergence.png) of ln against H for every setting.
 
@@ -54,6 +55,9 @@ def point_row(folder: Path, setting: str) -> dict | None:
     return {"setting": setting, "N": r["N"], "turns": r["config"]["protocol"]["twist_turns"],
             "H": r["H_mu_m"], "ln": r["ln_T_M_over_T0"], "theta_turns": r["theta_turns"],
             "separate_s": r["wall_time_s"]["separate"], "twist_s": r["wall_time_s"]["twist"],
+            "minutes": sum(r["wall_time_s"].values()) / 60, "mu_m": r["mu_m"],
+            "hold_first_ln": r["config"]["protocol"].get("hold_first_ln"),
+            "bracket": r["stages"]["separate"].get("holds_bracket_ln_t"),
             "l_over_d": r["config"]["yarn"]["bead_spacing"] / r["config"]["yarn"]["fibre_diameter"],
             "point": folder.name}
 
@@ -66,8 +70,15 @@ HALF_RATE = {20: "n_fibres=20_loading_rate=0.01_friction=0.5_twist_turns=*", 40:
 FIG2C_CHANGES = {"packing_fraction=0.9_d5637777": "packing_fraction=0.9"}
 
 
-#: sweep_preset.toml's points: every value differs from the base, none by its name
-PRESET_POINTS = {p.name for p in load_sweep(HERE / "sweep_preset.toml").points()}
+#: the holds of 40 L/c at prestrain 1e-4 with l = d/3: `--preset paper`'s numerics since stop 31
+#: (sweep_prestrain_holds_d3.toml's point is the preset's, config hash and all)
+PRESET = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.000333333"
+#: the same with l = d/4, the preset until stop 31
+D4_HOLDS = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.00025"
+#: points whose folder names do not say what they change: sweep_fig2c_preset.toml's (the preset;
+#: their first hold, a guess of t_M, changes no other value) and sweep_preset.toml's (d/4)
+SWEEP_SETTINGS = ({p.name: PRESET for p in load_sweep(HERE / "sweep_fig2c_preset.toml").points()}
+                  | {p.name: D4_HOLDS for p in load_sweep(HERE / "sweep_preset.toml").points()})
 
 
 def load_points() -> pd.DataFrame:
@@ -77,7 +88,7 @@ def load_points() -> pd.DataFrame:
         rows += [point_row(folder, "loading_rate=0.01") for folder in sorted(FIG2C.glob(HALF_RATE[n]))]
     rows += [point_row(FIG2C / name, setting) for name, setting in FIG2C_CHANGES.items()]
     for folder in sorted((HERE / "runs" / "points").glob("*")):
-        rows.append(point_row(folder, "preset=paper" if folder.name in PRESET_POINTS else setting_of(folder.name)))
+        rows.append(point_row(folder, SWEEP_SETTINGS.get(folder.name) or setting_of(folder.name)))
     return pd.DataFrame([r for r in rows if r is not None])
 
 
@@ -134,6 +145,7 @@ def main() -> None:
     write_rates(df)
     write_prestrain(df)
     write_step(df)
+    write_preset(df)
     converged = write_converged(df)
     df.to_csv(HERE / "points.csv", index=False, float_format="%.6g")
     fit_table.to_csv(HERE / "fits.csv", index=False, float_format="%.6g")
@@ -215,9 +227,8 @@ PRESTRAIN_COLUMNS = {"base": ("1e-3", "probe, d/2"), "bead_spacing=0.00025": ("1
                      "prestrain=0.0001_loading_rate=0.005": ("1e-4", "probe 0.005, d/2"),
                      "prestrain=0.0001_bead_spacing=0.00025": ("1e-4", "probe, d/4"),
                      "prestrain=0.0001_loading_schedule=holds_hold_time=40": ("1e-4", "holds 40 L/c, d/2"),
-                     "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.000333333":
-                         ("1e-4", "holds 40 L/c, d/3"),
-                     "preset=paper": ("1e-4", "holds 40 L/c, d/4 (preset)")}
+                     PRESET: ("1e-4", "holds 40 L/c, d/3 (the preset)"),
+                     D4_HOLDS: ("1e-4", "holds 40 L/c, d/4")}
 
 
 def at_equal_h(low: pd.DataFrame, h: float) -> float:
@@ -303,6 +314,86 @@ def write_prestrain(df: pd.DataFrame) -> None:
                     out.write(f"| {n} | {PRESTRAIN_COLUMNS[c][0]} | {PRESTRAIN_COLUMNS[c][1]} | {f['points']} | "
                               f"{fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
                               f"{fmt(f['intercept'], f['intercept_se'])} |\n")
+
+
+#: issue 23's done-when, for a fit with a free intercept under the preset
+PAPER_SLOPE, SLOPE_TOLERANCE, INTERCEPT_TOLERANCE, STEP_TOLERANCE = 0.85, 0.15, 0.15, 0.10
+
+
+def write_preset(df: pd.DataFrame) -> None:
+    """preset.md and fig_preset.png: fig. 2(c) under `--preset paper`: its points, fits per N
+    through the origin and with a free intercept against issue 23's done-when, and N = 40 against
+    N = 20 at equal H."""
+    sub = df[df["setting"] == PRESET].sort_values(["N", "mu_m", "H"])
+    lines = ["Fig. 2(c) under `--preset paper` (L/R = 60, prestrain 1e-4, l = d/3, grips, holds of 40 L/c; "
+             "sweep_fig2c_preset.toml and sweep_prestrain_holds_d3.toml), seed 1. t_M is the middle of the "
+             "holds' bracket in ln t (the largest tension that rested, the smallest that slid); 'first hold': "
+             "the guess of ln(t_M / t_0) the holds started from (- : from t_0). Minutes on one rank, two "
+             "points at a time on the two cores.", "",
+             "| N | mu_m | turns | H | ln(T_M/T_0) | bracket | first hold | minutes |", "|---" * 8 + "|"]
+    for r in sub.itertuples():
+        bracket = "-" if r.bracket is None else f"[{r.bracket[0]:.3f}, {r.bracket[1]:.3f}]"
+        first = "-" if r.hold_first_ln is None or pd.isna(r.hold_first_ln) else f"{r.hold_first_ln:g}"
+        lines.append(f"| {r.N} | {r.mu_m:g} | {r.turns} | {r.H:.3f} | {r.ln:.3f} | {bracket} | {first} | {r.minutes:.0f} |")
+    lines += ["", f"Fits against H, and issue 23's done-when: a free intercept within +-{INTERCEPT_TOLERANCE} of zero, "
+              f"a slope within {SLOPE_TOLERANCE:.0%} of {PAPER_SLOPE} (at least three points).", "",
+              "| N | mu_m | points | H range | alpha (through 0) | slope (free) | intercept (free) | slope within 15 % | "
+              "intercept within 0.15 |", "|---" * 9 + "|"]
+    verdict = lambda ok: "-" if ok is None else ("yes" if ok else "no")  # noqa: E731
+    fit_rows = []
+    for (n, mu), g in sub.groupby(["N", "mu_m"]):
+        f = fits(g["H"].to_numpy(), g["ln"].to_numpy())
+        fit_rows.append({"N": n, "mu_m": mu, **f})
+        free = not np.isnan(f["slope"])
+        slope_ok = abs(f["slope"] / PAPER_SLOPE - 1) <= SLOPE_TOLERANCE if free else None
+        intercept_ok = abs(f["intercept"]) <= INTERCEPT_TOLERANCE if free else None
+        lines.append(f"| {n} | {mu:g} | {f['points']} | {g['H'].min():.2f}-{g['H'].max():.2f} | "
+                     f"{fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
+                     f"{fmt(f['intercept'], f['intercept_se'])} | {verdict(slope_ok)} | {verdict(intercept_ok)} |")
+    lines += ["", f"N = 40 against N = 20 at equal H (N = 20's points interpolated linearly in H; - outside their "
+              f"range), and the done-when's within {STEP_TOLERANCE:.0%}:", "",
+              "| mu_m | turns | H, N = 40 | ln, N = 40 | N = 20 at that H | ratio | within 10 % |", "|---" * 7 + "|"]
+    for mu, g in sub.groupby("mu_m"):
+        low = g[g["N"] == 20]
+        for r in g[g["N"] == 40].itertuples():
+            equal = at_equal_h(low, r.H)
+            ratio = r.ln / equal
+            ok = None if np.isnan(ratio) else abs(ratio - 1) <= STEP_TOLERANCE
+            lines.append(f"| {mu:g} | {r.turns} | {r.H:.2f} | {r.ln:.3f} | {fmt(equal)} | {fmt(ratio, digits=2)} | "
+                         f"{verdict(ok)} |")
+    (HERE / "preset.md").write_text("\n".join(lines) + "\n")
+    plot_preset(sub, pd.DataFrame(fit_rows))
+
+
+def plot_preset(sub: pd.DataFrame, fit_rows: pd.DataFrame) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from yarnmd.plots import save
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    h = np.linspace(0, max(6.0, sub["H"].max() if len(sub) else 6.0), 50)
+    ax.plot(h, PAPER_SLOPE * h, "k:", lw=1, label=f"paper's fig. 2(c): {PAPER_SLOPE} H")
+    for k, ((n, mu), g) in enumerate(sub.groupby(["N", "mu_m"])):
+        color = plt.get_cmap("tab10")(k)
+        lo = np.array([b[0] if b else np.nan for b in g["bracket"]])
+        hi = np.array([b[1] if b else np.nan for b in g["bracket"]])
+        ax.errorbar(g["H"], g["ln"], yerr=[g["ln"] - lo, hi - g["ln"]], fmt="o", color=color, capsize=3,
+                    label=f"N = {n}, mu_m = {mu:g} (bar: the holds' bracket)")
+        f = fit_rows[(fit_rows["N"] == n) & (fit_rows["mu_m"] == mu)].iloc[0]
+        if not np.isnan(f["alpha"]):
+            ax.plot(h, f["alpha"] * h, "--", color=color, lw=0.8, label=f"through 0: {f['alpha']:.2f} H")
+        if not np.isnan(f["slope"]):
+            ax.plot(h, f["slope"] * h + f["intercept"], "-", color=color, lw=0.8,
+                    label=f"free: {f['slope']:.2f} H + {f['intercept']:.2f}")
+    ax.set_xlabel("H = mu_m theta^2 R / L (theta, R after the twist)")
+    ax.set_ylabel("ln(T_M / T_0)")
+    ax.set_title("--preset paper (validation/convergence/preset.md)", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    save(fig, HERE / "fig_preset.png", dpi=120)
 
 
 #: the N = 40 point whose spacings were run (the issue's anchor near H = 2.5): its correction to
