@@ -5,7 +5,7 @@ groove of two fixed chains, and into a hexagonal cage of six (yarnmd.calibration
 at the line loads measured at t_M (validation/confinement/layers.csv: the median contact load
 per unit length over the whole yarn at mu_m = 0.5, the median over each N's twists) for
 N = 20, 40 and 100, at bead spacings d/2, d/3, d/4 and d/8, at mu_m = 0.5; and at mu_m = 0.2 and
-1 at d/2 for N = 20 and 40, the other fig. 2(c) series (at mu_m = 0.5's loads: no frames at t_M
+1 at the same spacings for N = 20 and 40, the other fig. 2(c) series (at mu_m = 0.5's loads: no frames at t_M
 were kept for those series, and at mu_m = 0.5 the means move by at most 0.005 over loads from 84
 to 1518 N/m). Reports the mean and the peak of -F_z / (q l) for each.
 
@@ -27,7 +27,7 @@ HERE = Path(__file__).resolve().parent
 LAYERS = HERE.parent / "confinement" / "layers.csv"
 SPACINGS = {"d/2": 0.5, "d/3": 1 / 3, "d/4": 1 / 4, "d/8": 1 / 8}
 MU_M = 0.5
-#: the other fig. 2(c) frictions, calibrated at d/2 (the spacing of fig2c's series) for N = 20 and 40
+#: the other fig. 2(c) frictions, calibrated for N = 20 and 40
 OTHER_MU_M = (0.2, 1.0)
 KEY = ["mu_m", "spacing", "N", "layer", "bed"]
 
@@ -41,13 +41,14 @@ def loads_at_t_M() -> pd.DataFrame:
 
 def cases(loads: pd.DataFrame):
     """(mu_m, spacing name, its fraction of d, load row): mu_m = 0.5 at every spacing and N, the
-    other frictions at d/2 for N = 20 and 40."""
+    other frictions at every spacing for N = 20 and 40."""
     for spacing_name, fraction in SPACINGS.items():
         for load in loads.itertuples():
             yield MU_M, spacing_name, fraction, load
     for mu in OTHER_MU_M:
-        for load in loads[loads["N"].isin([20, 40])].itertuples():
-            yield mu, "d/2", SPACINGS["d/2"], load
+        for spacing_name, fraction in SPACINGS.items():
+            for load in loads[loads["N"].isin([20, 40])].itertuples():
+                yield mu, spacing_name, fraction, load
 
 
 def main() -> None:
