@@ -57,3 +57,31 @@ def test_equal_h_reads_the_n20_series_between_its_points_only(summarize):
     assert summarize.at_equal_h(low, 4.0) == pytest.approx(4.1)
     assert np.isnan(summarize.at_equal_h(low, 1.49))  # below N = 20's range: no extrapolation
     assert np.isnan(summarize.at_equal_h(low.iloc[:1], 2.8))
+
+
+def _series(law, n_values=(20, 40), h=(1.0, 2.0, 3.0, 4.0)):
+    return pd.DataFrame([{"N": n, "mu_m": 0.5, "turns": k, "H": x, "ln": law(n, x)}
+                         for n in n_values for k, x in enumerate(h)])
+
+
+def test_the_preset_verdicts_pass_the_papers_law_and_only_it(summarize):
+    """preset.md's done-when checks: ln = 0.85 H at both N passes all three; an intercept of 0.2,
+    a slope of 1.0 (18 % off), or N = 40 11 % above N = 20 each fails its own check alone."""
+    paper = _series(lambda n, h: 0.85 * h)
+    assert all(f["slope_ok"] and f["intercept_ok"] for f in summarize.preset_fits(paper))
+    assert all(r["ok"] and r["ratio"] == pytest.approx(1) for r in summarize.preset_step(paper))
+    offset = summarize.preset_fits(_series(lambda n, h: 0.85 * h + 0.2))
+    assert all(f["slope_ok"] and not f["intercept_ok"] for f in offset)
+    steep = summarize.preset_fits(_series(lambda n, h: 1.0 * h))
+    assert all(not f["slope_ok"] and f["intercept_ok"] for f in steep)
+    step = summarize.preset_step(_series(lambda n, h: 0.85 * h * (1.11 if n == 40 else 1)))
+    assert all(r["ok"] is False and r["ratio"] == pytest.approx(1.11) for r in step)
+
+
+def test_the_preset_step_is_not_judged_outside_n_20s_h_range(summarize):
+    points = pd.concat([_series(lambda n, h: 0.85 * h, n_values=(20,), h=(1.0, 2.0)),
+                        _series(lambda n, h: 0.85 * h, n_values=(40,), h=(1.5, 2.5))])
+    inside, outside = summarize.preset_step(points)
+    assert inside["ok"] is True and outside["ok"] is None and np.isnan(outside["ratio"])
+    few = summarize.preset_fits(points[points["N"] == 20])  # two points: no free fit, no verdict
+    assert few[0]["slope_ok"] is None and few[0]["intercept_ok"] is None

@@ -340,29 +340,46 @@ def write_preset(df: pd.DataFrame) -> None:
               "| N | mu_m | points | H range | alpha (through 0) | slope (free) | intercept (free) | slope within 15 % | "
               "intercept within 0.15 |", "|---" * 9 + "|"]
     verdict = lambda ok: "-" if ok is None else ("yes" if ok else "no")  # noqa: E731
-    fit_rows = []
-    for (n, mu), g in sub.groupby(["N", "mu_m"]):
-        f = fits(g["H"].to_numpy(), g["ln"].to_numpy())
-        fit_rows.append({"N": n, "mu_m": mu, **f})
-        free = not np.isnan(f["slope"])
-        slope_ok = abs(f["slope"] / PAPER_SLOPE - 1) <= SLOPE_TOLERANCE if free else None
-        intercept_ok = abs(f["intercept"]) <= INTERCEPT_TOLERANCE if free else None
-        lines.append(f"| {n} | {mu:g} | {f['points']} | {g['H'].min():.2f}-{g['H'].max():.2f} | "
+    fit_rows = preset_fits(sub)
+    for f in fit_rows:
+        lines.append(f"| {f['N']} | {f['mu_m']:g} | {f['points']} | {f['H_min']:.2f}-{f['H_max']:.2f} | "
                      f"{fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
-                     f"{fmt(f['intercept'], f['intercept_se'])} | {verdict(slope_ok)} | {verdict(intercept_ok)} |")
+                     f"{fmt(f['intercept'], f['intercept_se'])} | {verdict(f['slope_ok'])} | {verdict(f['intercept_ok'])} |")
     lines += ["", f"N = 40 against N = 20 at equal H (N = 20's points interpolated linearly in H; - outside their "
               f"range), and the done-when's within {STEP_TOLERANCE:.0%}:", "",
               "| mu_m | turns | H, N = 40 | ln, N = 40 | N = 20 at that H | ratio | within 10 % |", "|---" * 7 + "|"]
+    for r in preset_step(sub):
+        lines.append(f"| {r['mu_m']:g} | {r['turns']} | {r['H']:.2f} | {r['ln']:.3f} | {fmt(r['ln_20'])} | "
+                     f"{fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} |")
+    (HERE / "preset.md").write_text("\n".join(lines) + "\n")
+    plot_preset(sub, pd.DataFrame(fit_rows))
+
+
+def preset_fits(sub: pd.DataFrame) -> list[dict]:
+    """Per (N, mu_m): the fits (``fits``), the H range, and whether the free slope and intercept
+    meet the done-when (None below three points)."""
+    rows = []
+    for (n, mu), g in sub.groupby(["N", "mu_m"]):
+        f = fits(g["H"].to_numpy(), g["ln"].to_numpy())
+        free = not np.isnan(f["slope"])
+        rows.append({"N": n, "mu_m": mu, **f, "H_min": g["H"].min(), "H_max": g["H"].max(),
+                     "slope_ok": bool(abs(f["slope"] / PAPER_SLOPE - 1) <= SLOPE_TOLERANCE) if free else None,
+                     "intercept_ok": bool(abs(f["intercept"]) <= INTERCEPT_TOLERANCE) if free else None})
+    return rows
+
+
+def preset_step(sub: pd.DataFrame) -> list[dict]:
+    """Each N = 40 point against N = 20's series of the same mu_m at its H (``at_equal_h``), and
+    whether the two are within STEP_TOLERANCE (None outside N = 20's H range)."""
+    rows = []
     for mu, g in sub.groupby("mu_m"):
         low = g[g["N"] == 20]
         for r in g[g["N"] == 40].itertuples():
             equal = at_equal_h(low, r.H)
             ratio = r.ln / equal
-            ok = None if np.isnan(ratio) else abs(ratio - 1) <= STEP_TOLERANCE
-            lines.append(f"| {mu:g} | {r.turns} | {r.H:.2f} | {r.ln:.3f} | {fmt(equal)} | {fmt(ratio, digits=2)} | "
-                         f"{verdict(ok)} |")
-    (HERE / "preset.md").write_text("\n".join(lines) + "\n")
-    plot_preset(sub, pd.DataFrame(fit_rows))
+            rows.append({"mu_m": mu, "turns": r.turns, "H": r.H, "ln": r.ln, "ln_20": equal, "ratio": ratio,
+                         "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE)})
+    return rows
 
 
 def plot_preset(sub: pd.DataFrame, fit_rows: pd.DataFrame) -> None:
