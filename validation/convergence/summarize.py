@@ -112,14 +112,16 @@ def fmt(x, se=None, digits=3) -> str:
 
 
 def main() -> None:
-    df = load_points().sort_values(["N", "setting", "turns"])
-    df["ln_over_H"] = df["ln"] / df["H"]
+    every = load_points().sort_values(["N", "setting", "mu_m", "turns"])
+    every["ln_over_H"] = every["ln"] / every["H"]
     with open(HERE / "table.md", "w") as out:
-        out.write("| N | setting | turns | theta (turns) | H | ln(T_M/T_0) | ln / H | twist (s) | separation (s) |\n")
-        out.write("|---|---|---|---|---|---|---|---|---|\n")
-        for r in df.itertuples():
-            out.write(f"| {r.N} | {r.setting} | {r.turns} | {r.theta_turns:.3f} | {r.H:.3f} | {r.ln:.3f} | "
+        out.write("| N | setting | mu_m | turns | theta (turns) | H | ln(T_M/T_0) | ln / H | twist (s) | separation (s) |\n")
+        out.write("|---|---|---|---|---|---|---|---|---|---|\n")
+        for r in every.itertuples():
+            out.write(f"| {r.N} | {r.setting} | {r.mu_m:g} | {r.turns} | {r.theta_turns:.3f} | {r.H:.3f} | {r.ln:.3f} | "
                       f"{r.ln_over_H:.3f} | {r.twist_s:.0f} | {r.separate_s:.0f} |\n")
+    write_preset(every)
+    df = every[every["mu_m"] == 0.5]  # the study's yarns; the preset's fig. 2(c) has other frictions too
     rows = []
     for (n, setting), g in df.groupby(["N", "setting"]):
         rows.append({"N": n, "setting": setting, **fits(g["H"].to_numpy(), g["ln"].to_numpy())})
@@ -145,7 +147,6 @@ def main() -> None:
     write_rates(df)
     write_prestrain(df)
     write_step(df)
-    write_preset(df)
     converged = write_converged(df)
     df.to_csv(HERE / "points.csv", index=False, float_format="%.6g")
     fit_table.to_csv(HERE / "fits.csv", index=False, float_format="%.6g")
