@@ -8,7 +8,8 @@ and R measured after the twist) through the origin and with a free intercept
 (fits.md), the change of ln from the base point of the same twist (changes.md), ln under
 each loading rate and the holds (rates.md), the probe against the holds and the spacings at
 each prestrain (prestrain.md), N = 40 against N = 20 under each setting (step.md), fig. 2(c)
-under `--preset paper` against issue 23's done-when (preset.md, fig_preset.png), the
+under `--preset paper` against issue 23's done-when (preset.md, fig_preset.png), the holds
+that slid below where they later rested (holds.md), the
 zero-rate, smooth-fibre value of each base point (converged.md, converged.csv), and one
 figure (fig_convergence.png) of ln against H for every setting.
 
@@ -147,6 +148,7 @@ def main() -> None:
     write_rates(df)
     write_prestrain(df)
     write_step(df)
+    write_holds()
     converged = write_converged(df)
     df.to_csv(HERE / "points.csv", index=False, float_format="%.6g")
     fit_table.to_csv(HERE / "fits.csv", index=False, float_format="%.6g")
@@ -315,6 +317,26 @@ def write_prestrain(df: pd.DataFrame) -> None:
                     out.write(f"| {n} | {PRESTRAIN_COLUMNS[c][0]} | {PRESTRAIN_COLUMNS[c][1]} | {f['points']} | "
                               f"{fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
                               f"{fmt(f['intercept'], f['intercept_se'])} |\n")
+
+
+def write_holds() -> None:
+    """holds.md: every holds run's final bracket, and each hold that slid at or below the
+    bracket's lower end (a tension under which the yarn later came to rest), with the step in
+    ln t it was loaded by: a large step loads harder than the small steps that end the search."""
+    lines = ["Holds that slid at or below the final bracket's lower end: each '(ln t, step)' slid when "
+             "loaded from ln t - step, where the holds later came to rest at a tension as high or higher, "
+             "loaded in steps of at most the tolerance (0.05). A t_M by holds is the largest tension under "
+             "which the yarn rests when loaded in such small steps.", "",
+             "| point | bracket | slides at or below it (ln t, step) |", "|---|---|---|"]
+    for path in sorted((HERE / "runs" / "points").glob("*/result.json")):
+        separate = json.loads(path.read_text()).get("stages", {}).get("separate", {})
+        if "holds" not in separate:
+            continue
+        lo, hi = separate["holds_bracket_ln_t"]
+        early = [f"({h['ln_t']:.3f}, {h['ln_t'] - h['from_ln_t']:.3f})" for h in separate["holds"]
+                 if h["outcome"] == "slides" and h["ln_t"] <= lo + 1e-9]
+        lines.append(f"| {path.parent.name} | [{lo:.3f}, {hi:.3f}] | {', '.join(early) or '-'} |")
+    (HERE / "holds.md").write_text("\n".join(lines) + "\n")
 
 
 #: issue 23's done-when, for a fit with a free intercept under the preset
