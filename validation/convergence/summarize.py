@@ -324,9 +324,10 @@ def write_holds() -> None:
     bracket's lower end (a tension under which the yarn later came to rest), with the step in
     ln t it was loaded by: a large step loads harder than the small steps that end the search."""
     lines = ["Holds that slid at or below the final bracket's lower end: each '(ln t, step)' slid when "
-             "loaded from ln t - step, where the holds later came to rest at a tension as high or higher, "
-             "loaded in steps of at most the tolerance (0.05). A t_M by holds is the largest tension under "
-             "which the yarn rests when loaded in such small steps.", "",
+             "loaded from ln t - step, where the holds later came to rest at as high a tension or higher, "
+             "loaded by smaller steps. The bracket's upper end is a slide loaded from its lower end, a step "
+             "of at most the tolerance (0.05): a t_M by holds is the largest tension under which the yarn "
+             "rests when loaded in such small steps.", "",
              "| point | bracket | slides at or below it (ln t, step) |", "|---|---|---|"]
     for path in sorted((HERE / "runs" / "points").glob("*/result.json")):
         separate = json.loads(path.read_text()).get("stages", {}).get("separate", {})
