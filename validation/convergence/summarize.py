@@ -371,10 +371,12 @@ def write_preset(df: pd.DataFrame) -> None:
                      f"{fmt(f['intercept'], f['intercept_se'])} | {verdict(f['slope_ok'])} | {verdict(f['intercept_ok'])} |")
     lines += ["", f"N = 40 against N = 20 at equal H (N = 20's points interpolated linearly in H; - outside their "
               f"range), and the done-when's within {STEP_TOLERANCE:.0%}:", "",
-              "| mu_m | turns | H, N = 40 | ln, N = 40 | N = 20 at that H | ratio | within 10 % |", "|---" * 7 + "|"]
+              "| mu_m | turns | H, N = 40 | ln, N = 40 | N = 20 at that H | ratio | within 10 % | H, N = 20, same twist "
+              "| ratio, same twist |", "|---" * 9 + "|"]
     for r in preset_step(sub):
-        lines.append(f"| {r['mu_m']:g} | {r['turns']} | {r['H']:.2f} | {r['ln']:.3f} | {fmt(r['ln_20'])} | "
-                     f"{fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} |")
+        lines.append(f"| {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | {fmt(r['ln_20'])} | "
+                     f"{fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} | {fmt(r['H_20_same_twist'])} | "
+                     f"{fmt(r['ratio_same_twist'], digits=2)} |")
     (HERE / "preset.md").write_text("\n".join(lines) + "\n")
     plot_preset(sub, pd.DataFrame(fit_rows))
 
@@ -401,8 +403,11 @@ def preset_step(sub: pd.DataFrame) -> list[dict]:
         for r in g[g["N"] == 40].itertuples():
             equal = at_equal_h(low, r.H)
             ratio = r.ln / equal
+            same = low[low["turns"] == r.turns]
             rows.append({"mu_m": mu, "turns": r.turns, "H": r.H, "ln": r.ln, "ln_20": equal, "ratio": ratio,
-                         "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE)})
+                         "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE),
+                         "H_20_same_twist": same["H"].iloc[0] if len(same) else np.nan,
+                         "ratio_same_twist": r.ln / same["ln"].iloc[0] if len(same) else np.nan})
     return rows
 
 
