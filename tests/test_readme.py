@@ -178,3 +178,24 @@ def test_the_readme_step_table_is_step_md():
     assert f"| {packing} (phi = 0.8: {base}) |" in text
     seeds = re.findall(r"^\| (2\.14|3\.7) \|.*\| ([0-9.]+) \|$", step, flags=re.M)
     assert f"it is {dict(seeds)['2.14']} at\nH = 1.5 and {dict(seeds)['3.7']} at H = 4.0" in text
+
+
+def test_the_readme_quotes_the_preset_fits_and_step():
+    """Issue 23's done-when under `--preset paper`: the fits and the N = 40 / N = 20 ratios the
+    README quotes are validation/convergence/preset.md's, which summarize.py writes from the
+    committed points."""
+    preset = (ROOT / "validation" / "convergence" / "preset.md").read_text()
+    text = " ".join(readme().split())  # the README's lines wrap anywhere
+    fit = re.search(r"^\| 20 \| 0\.5 \| (\d+) \| ([0-9.]+)-([0-9.]+) \| ([0-9.]+) \+- ([0-9.]+) \| ([0-9.]+) \+- ([0-9.]+) \| "
+                    r"(-?[0-9.]+) \+- ([0-9.]+) \| (yes|no) \| (yes|no) \|$", preset, flags=re.M)
+    points, h_min, h_max, alpha, alpha_se, slope, slope_se, intercept, intercept_se, slope_ok, intercept_ok = fit.groups()
+    assert (f"N = 20 gives ln = {slope} H + {intercept} (+- {slope_se} and {intercept_se}) over H = {h_min} to "
+            f"{h_max} ({points} points; through the origin alpha = {alpha} +- {alpha_se})") in text
+    assert f"slope within 15 % of 0.85: {slope_ok}; intercept within 0.15 of zero: {intercept_ok}" in text
+    rows = re.findall(r"^\| 0\.5 \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.-]+ \| ([0-9.-]+) \| (?:yes|no|-) \| "
+                      r"([0-9.]+) \| ([0-9.]+) \|$", preset, flags=re.M)
+    assert rows
+    for h, ratio, h_20, same in rows:
+        if ratio != "-":
+            assert f"{ratio} at H = {h}" in text
+        assert f"{same} at the same twist (H = {h} and {h_20})" in text

@@ -234,8 +234,8 @@ class Protocol(Section):
                                       "that rested and the smallest that slid are this close in ln t", "", _positive)
     hold_first_ln: float | None = _param(None, "force mode, 'holds' schedule: ln(t / t_0) of the first hold, "
                                          "reached from t_0 in one step (a guess of t_M, say from a quicker run; "
-                                         "one step loads harder than many: 0.07 below t_M it slid at N = 20, so "
-                                         "guess 0.3 or more below); after it rests the holds step up by 0.25, "
+                                         "one step loads harder than many: under the preset first holds 0.07 and "
+                                         "0.6 below t_M slid at N = 20, so guess well below); after it rests the holds step up by 0.25, "
                                          "doubling, after it slides they bisect from t_0; unset: the first hold is "
                                          "0.25 above t_0", "", _positive, kind=float, optional=True)
 

@@ -8,14 +8,14 @@ values themselves.
 
 ``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
 prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
-supports so far. The study is not finished: d/8 at N = 40, and the spacing under the holds at
-prestrain 1e-4 at more than one twist, are still to be measured (the contact modulus, x0.25
+supports so far. The study is not finished: d/8 at N = 40 is still to be measured, and the
+spacing under the holds at prestrain 1e-4 has d/2 and d/3 at four twists but d/4 at one (the contact modulus, x0.25
 and x4, moved ln by -3.6 % and +6.6 % at N = 20 and -2.6 % and +3.8 % at N = 40, 3.02 turns,
 about a seed's scatter, and stays at 1e9 Pa); each value below says what it rests on. One
 point at N = 20, mu_m = 0.5, 2.14 turns gives ln 1.825 at H = 1.42 in 21 min on one rank
 (validation/convergence, ``QUICK_AGAINST_PAPER``, which ``yarnmd run`` prints after a run off the
-preset's numerics: yarnmd.cli.quick_numerics_note); fig. 2(c) under the preset is
-validation/convergence/sweep_fig2c_preset.toml.
+preset's numerics: yarnmd.cli.quick_numerics_note); fig. 2(c) under the preset, N = 20 and
+40 at mu_m = 0.5, is validation/convergence/preset.md.
 """
 
 from __future__ import annotations
@@ -49,7 +49,8 @@ PAPER = Preset(
          "l = d/3, as close to d/4 as a seed's scatter resolves, at half its cost: under the holds at "
          "prestrain 1e-4 (N = 20, 2.14 turns) d/2 gives ln 1.712, d/3 and d/4 the same ten holds and "
          "bracket [1.80, 1.85] in 21 and 43 min, against a seed scatter of 0.11 "
-         "(validation/convergence/prestrain.md); on the probe at 1e-3, d/4 lies 0.03 and 0.04 below d/3 "
+         "(validation/convergence/prestrain.md), and at 2.14 to 4.27 turns d/3 lies 0.09 to 0.19 above "
+         "d/2 (validation/convergence/prestrain.md); on the probe at 1e-3, d/4 lies 0.03 and 0.04 below d/3 "
          "at N = 20 (2.14 and 3.02 turns) and 0.8 % below it at N = 40, d/8 0.07 below d/4 at N = 20 "
          "(validation/convergence/changes.md). Until stop 31 the preset took d/4"),
         ("protocol.twist_hold=\"grips\"", "the twist held under load, as in the experiments' jaws"),
