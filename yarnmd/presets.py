@@ -8,10 +8,10 @@ values themselves.
 
 ``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
 prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
-supports so far. The study is not finished: d/8 at N = 40 is still to be measured, and the
-spacing under the holds at prestrain 1e-4 has d/2 and d/3 at four twists but d/4 at one (the contact modulus, x0.25
-and x4, moved ln by -3.6 % and +6.6 % at N = 20 and -2.6 % and +3.8 % at N = 40, 3.02 turns,
-about a seed's scatter, and stays at 1e9 Pa); each value below says what it rests on. One
+supports so far. The study is not finished: d/8 at N = 40 is still to be measured, and under
+the holds at prestrain 1e-4 d/2 and d/3 ran at four twists but d/4 at one. The contact modulus
+(x0.25 and x4 moved ln by -3.6 % and +6.6 % at N = 20, and by -2.6 % and +3.8 % at N = 40,
+3.02 turns, about a seed's scatter) stays at 1e9 Pa. Each value below says what it rests on. One
 point at N = 20, mu_m = 0.5, 2.14 turns gives ln 1.825 at H = 1.42 in 21 min on one rank
 (validation/convergence, ``QUICK_AGAINST_PAPER``, which ``yarnmd run`` prints after a run off the
 preset's numerics: yarnmd.cli.quick_numerics_note); fig. 2(c) under the preset, N = 20 and
