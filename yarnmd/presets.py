@@ -9,7 +9,7 @@ values themselves.
 ``paper`` is issue 23's numerical yarn: the settings of the paper's fig. 2(c) (L/R = 60,
 prestrain 1e-4) with the numerical choices that the convergence study (validation/convergence)
 supports so far. The study is not finished: d/8 at N = 40 is still to be measured, and under
-the holds at prestrain 1e-4 d/2 and d/3 ran at four twists but d/4 at one. The contact modulus
+the holds at prestrain 1e-4 d/2 and d/3 ran at four twists but d/4 at two. The contact modulus
 (x0.25 and x4 moved ln by -3.6 % and +6.6 % at N = 20, and by -2.6 % and +3.8 % at N = 40,
 3.02 turns, about a seed's scatter) stays at 1e9 Pa. Each value below says what it rests on. One
 point at N = 20, mu_m = 0.5, 2.14 turns gives ln 1.825 at H = 1.42 in 21 min on one rank
@@ -48,7 +48,8 @@ PAPER = Preset(
         ("yarn.bead_spacing=3.3333333333333335e-4",
          "l = d/3, as close to d/4 as a seed's scatter resolves, at half its cost: under the holds at "
          "prestrain 1e-4 (N = 20, 2.14 turns) d/2 gives ln 1.712, d/3 and d/4 the same ten holds and "
-         "bracket [1.80, 1.85] in 21 and 43 min, against a seed scatter of 0.11 "
+         "bracket [1.80, 1.85] in 21 and 43 min, against a seed scatter of 0.11; at 3.02 turns d/3 "
+         "2.925 and d/4 2.953, overlapping brackets "
          "(validation/convergence/prestrain.md), and at 2.14 to 4.27 turns d/3 lies 0.09 to 0.19 above "
          "d/2 (validation/convergence/prestrain.md); on the probe at 1e-3, d/4 lies 0.03 and 0.04 below d/3 "
          "at N = 20 (2.14 and 3.02 turns) and 0.8 % below it at N = 40, d/8 0.07 below d/4 at N = 20 "
