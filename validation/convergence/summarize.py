@@ -59,6 +59,7 @@ def point_row(folder: Path, setting: str) -> dict | None:
             "minutes": sum(r["wall_time_s"].values()) / 60, "mu_m": r["mu_m"],
             "hold_first_ln": r["config"]["protocol"].get("hold_first_ln"),
             "bracket": r["stages"]["separate"].get("holds_bracket_ln_t"),
+            "holds": r["stages"]["separate"].get("holds"),
             "l_over_d": r["config"]["yarn"]["bead_spacing"] / r["config"]["yarn"]["fibre_diameter"],
             "point": folder.name}
 
@@ -148,9 +149,9 @@ def main() -> None:
     write_rates(df)
     write_prestrain(df)
     write_step(df)
-    write_holds()
+    write_holds(every)
     converged = write_converged(df)
-    df.to_csv(HERE / "points.csv", index=False, float_format="%.6g")
+    df.drop(columns="holds").to_csv(HERE / "points.csv", index=False, float_format="%.6g")  # holds.md has the holds
     fit_table.to_csv(HERE / "fits.csv", index=False, float_format="%.6g")
     plot(df, fit_table, converged)
 
@@ -319,7 +320,7 @@ def write_prestrain(df: pd.DataFrame) -> None:
                               f"{fmt(f['intercept'], f['intercept_se'])} |\n")
 
 
-def write_holds() -> None:
+def write_holds(every: pd.DataFrame) -> None:
     """holds.md: every holds run's final bracket, and each hold that slid at or below the
     bracket's lower end (a tension under which the yarn later came to rest), with the step in
     ln t it was loaded by: a large step loads harder than the small steps that end the search."""
@@ -329,14 +330,11 @@ def write_holds() -> None:
              "of at most the tolerance (0.05): a t_M by holds is the largest tension under which the yarn "
              "rests when loaded in such small steps.", "",
              "| point | bracket | slides at or below it (ln t, step) |", "|---|---|---|"]
-    for path in sorted((HERE / "runs" / "points").glob("*/result.json")):
-        separate = json.loads(path.read_text()).get("stages", {}).get("separate", {})
-        if "holds" not in separate:
-            continue
-        lo, hi = separate["holds_bracket_ln_t"]
-        early = [f"({h['ln_t']:.3f}, {h['ln_t'] - h['from_ln_t']:.3f})" for h in separate["holds"]
+    for r in every.dropna(subset=["holds"]).sort_values("point").itertuples():
+        lo, hi = r.bracket
+        early = [f"({h['ln_t']:.3f}, {h['ln_t'] - h['from_ln_t']:.3f})" for h in r.holds
                  if h["outcome"] == "slides" and h["ln_t"] <= lo + 1e-9]
-        lines.append(f"| {path.parent.name} | [{lo:.3f}, {hi:.3f}] | {', '.join(early) or '-'} |")
+        lines.append(f"| {r.point} | [{lo:.3f}, {hi:.3f}] | {', '.join(early) or '-'} |")
     (HERE / "holds.md").write_text("\n".join(lines) + "\n")
 
 

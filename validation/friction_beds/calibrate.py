@@ -54,9 +54,6 @@ def cases(loads: pd.DataFrame):
 def main() -> None:
     csv_path = HERE / "friction.csv"
     rows = pd.read_csv(csv_path).to_dict("records") if csv_path.exists() else []
-    for row in rows:
-        row.setdefault("mu_m", MU_M)  # the rows written before mu_m was a column
-        row["mu_m"] = MU_M if pd.isna(row["mu_m"]) else row["mu_m"]
     done = {tuple(r[k] for k in KEY) for r in rows}
     loads = loads_at_t_M()
     loads = loads[loads["N"].isin([20, 40, 100])]
