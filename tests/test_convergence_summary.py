@@ -85,3 +85,25 @@ def test_the_preset_step_is_not_judged_outside_n_20s_h_range(summarize):
     assert inside["ok"] is True and outside["ok"] is None and np.isnan(outside["ratio"])
     few = summarize.preset_fits(points[points["N"] == 20])  # two points: no free fit, no verdict
     assert few[0]["slope_ok"] is None and few[0]["intercept_ok"] is None
+
+
+def test_the_preset_seeds_give_each_seeds_ln_and_the_ratio_of_means(summarize):
+    """N = 20 at seeds 1, 2, 3 (2.9, 3.0, 3.1) and N = 40 at seeds 1, 2 (3.3, 3.5), one twist:
+    the means, standard deviations and the ratio of the means with its error; a twist run at one
+    seed only gives no row, and N = 40 without N = 20's seeds gives no ratio."""
+    preset = summarize.PRESET
+    rows = [(20, 1, 2.9), (20, 2, 3.0), (20, 3, 3.1), (40, 1, 3.3), (40, 2, 3.5)]
+    every = pd.DataFrame([{"setting": preset if seed == 1 else f"{preset}_seed={seed}", "N": n, "mu_m": 0.5,
+                           "turns": 3.02, "H": 2.6, "ln": ln} for n, seed, ln in rows]
+                         + [{"setting": preset, "N": 20, "mu_m": 0.5, "turns": 1.9, "H": 1.1, "ln": 1.6},
+                            {"setting": preset, "N": 40, "mu_m": 1.0, "turns": 3.02, "H": 5.2, "ln": 5.0},
+                            {"setting": f"{preset}_seed=2", "N": 40, "mu_m": 1.0, "turns": 3.02, "H": 5.2, "ln": 5.2}])
+    by = {(r["N"], r["mu_m"]): r for r in summarize.preset_seeds(every.sample(frac=1, random_state=0))}
+    assert set(by) == {(20, 0.5), (40, 0.5), (40, 1.0)}
+    low, high = by[20, 0.5], by[40, 0.5]
+    assert low["lns"] == pytest.approx([2.9, 3.0, 3.1]) and high["lns"] == pytest.approx([3.3, 3.5])
+    assert low["ln"] == pytest.approx(3.0) and low["sd"] == pytest.approx(0.1)
+    assert high["ratio"] == pytest.approx(3.4 / 3.0)
+    se_low, se_high = 0.1 / np.sqrt(3), np.sqrt(0.02) / np.sqrt(2)
+    assert high["ratio_se"] == pytest.approx(3.4 / 3.0 * np.hypot(se_high / 3.4, se_low / 3.0))
+    assert np.isnan(low["ratio"]) and np.isnan(by[40, 1.0]["ratio"])

@@ -80,6 +80,8 @@ D4_HOLDS = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.
 #: points whose folder names do not say what they change: sweep_fig2c_preset.toml's (the preset;
 #: their first hold, a guess of t_M, changes no other value) and sweep_preset.toml's (d/4)
 SWEEP_SETTINGS = ({p.name: PRESET for p in load_sweep(HERE / "sweep_fig2c_preset.toml").points()}
+                  | {p.name: f"{PRESET}_seed={p.config.yarn.seed}"
+                     for p in load_sweep(HERE / "sweep_fig2c_preset_seeds.toml").points()}
                   | {p.name: D4_HOLDS for p in load_sweep(HERE / "sweep_preset.toml").points()})
 
 
@@ -375,8 +377,42 @@ def write_preset(df: pd.DataFrame) -> None:
         lines.append(f"| {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | {fmt(r['ln_20'])} | "
                      f"{fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} | {fmt(r['H_20_same_twist'])} | "
                      f"{fmt(r['ratio_same_twist'], digits=2)} |")
+    seeds = preset_seeds(df[df["setting"].str.startswith(PRESET)])
+    if seeds:
+        lines += ["", "Over the seeds (seed 1 above, 2 and 3 from sweep_fig2c_preset_seeds.toml; the seed draws the "
+                  "packing, the brush assignment and the bead phases); 'ratio of means': N = 40's mean over N = 20's at "
+                  "the same twist, +- from the two standard errors:", "",
+                  "| N | mu_m | turns | seeds | ln of each (seed 1, 2, 3) | H, mean | ln, mean +- standard deviation "
+                  "| ratio of means, N = 40 / N = 20 |", "|---" * 8 + "|"]
+        for r in seeds:
+            lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['turns']} | {r['seeds']} | "
+                         f"{', '.join(f'{x:.3f}' for x in r['lns'])} | {r['H']:.2f} | {fmt(r['ln'], r['sd'])} | "
+                         f"{fmt(r['ratio'], r['ratio_se'], digits=2)} |")
     (HERE / "preset.md").write_text("\n".join(lines) + "\n")
     plot_preset(sub, pd.DataFrame(fit_rows))
+
+
+def preset_seeds(every: pd.DataFrame) -> list[dict]:
+    """Per (N, mu_m, turns) run at two seeds or more under the preset (settings PRESET and
+    PRESET_seed=k): each seed's ln in seed order, the mean H, the mean ln and its standard
+    deviation (ddof 1), and at N = 40 the ratio of its mean to N = 20's at the same twist, with
+    the error of the ratio from the two standard errors of the means (NaN where N = 20 has fewer
+    than two seeds there)."""
+    seed = lambda s: int(s.rsplit("_seed=", 1)[1]) if "_seed=" in s else 1  # noqa: E731
+    every = every.assign(seed=every["setting"].map(seed))
+    stats = {}
+    for (n, mu, turns), g in every.groupby(["N", "mu_m", "turns"]):
+        if len(g) >= 2:
+            g = g.sort_values("seed")
+            stats[n, mu, turns] = {"N": n, "mu_m": mu, "turns": turns, "seeds": len(g), "lns": list(g["ln"]),
+                                   "H": g["H"].mean(), "ln": g["ln"].mean(), "sd": g["ln"].std(),
+                                   "se": g["ln"].std() / np.sqrt(len(g)), "ratio": np.nan, "ratio_se": np.nan}
+    for (n, mu, turns), r in stats.items():
+        low = stats.get((20, mu, turns))
+        if n == 40 and low is not None:
+            r["ratio"] = r["ln"] / low["ln"]
+            r["ratio_se"] = r["ratio"] * np.hypot(r["se"] / r["ln"], low["se"] / low["ln"])
+    return list(stats.values())
 
 
 def preset_fits(sub: pd.DataFrame) -> list[dict]:
