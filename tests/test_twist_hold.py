@@ -25,7 +25,7 @@ def _run(tmp, name, *overrides):
 def holds(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("holds")
     return {h: _run(tmp, h, "protocol.twist_turns=1", f"protocol.twist_hold={h}")
-            for h in ("shear", "tension", "grips", "azimuth")}
+            for h in ("shear", "tension", "grips", "grips_all", "azimuth")}
 
 
 def _kept(r):
@@ -48,6 +48,12 @@ def test_grips_and_a_shear_growing_with_tension_keep_the_twist(holds, hold):
 def test_holding_the_pulled_ends_azimuth_alone_keeps_the_twist(holds):
     # measured: 0.993 (ln 0.86); the ends stay free to move in and out
     assert _kept(holds["azimuth"]) > 0.98
+
+
+def test_gripping_the_free_ends_too_keeps_the_twist_and_the_amplification(holds):
+    # measured: 0.999 (ln 1.10 against the grips' 1.00); the free ends lose s but are held in x and y
+    assert _kept(holds["grips_all"]) > 0.98
+    assert holds["grips_all"]["ln_T_M_over_T0"] > 1.2 * holds["shear"]["ln_T_M_over_T0"]
 
 
 def test_the_holds_start_from_the_same_twisted_yarn(holds):

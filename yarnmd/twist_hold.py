@@ -19,6 +19,9 @@ of the pulled ends' force decides whether the yarn keeps its twist:
 - ``"grips"``: the pulled ends are held in x and y and are free along z, where the
   tension t pulls them, as the jaws of the paper's experiments hold the fibres; the free
   ends keep t_0 and s. The grips give whatever orthoradial (and radial) force holds them.
+- ``"grips_all"``: every end is held in x and y, the free ends too, and free along z; the
+  free ends keep t_0 and lose s (their grips give whatever orthoradial force holds them). It
+  tells whether the free ends' s, or their freedom to move sideways, matters.
 - ``"azimuth"``: the pulled ends are held on their half-plane through the axis (their
   azimuth) by a stiff spring, and are free radially and along z; the free ends keep t_0
   and s. It tells whether holding the ends' radius, as the grips do, matters.
@@ -149,6 +152,21 @@ class Grips(TwistHold):
         """)
 
 
+class GripsAll(TwistHold):
+    """Every end is held in x and y, free along z: the pulled ends as by ``grips``, and the free
+    ends too, which keep t_0 along z but carry no s (their grips hold them where the twist left
+    them)."""
+
+    name = "grips_all"
+
+    def apply(self, sim):
+        sim.engine.command("""
+            group every_end union bottom_ends top_ends
+            velocity every_end set 0 0 NULL units box
+            fix grip_xy every_end setforce 0 0 NULL
+        """)
+
+
 class Azimuth(TwistHold):
     """The pulled ends are held on their half-plane through the axis: a spring of the bond
     stiffness pulls each back along e_phi of its azimuth phi_0 at the separation's start,
@@ -183,7 +201,7 @@ class Azimuth(TwistHold):
         """)
 
 
-HOLDS: dict[str, type[TwistHold]] = {h.name: h for h in (EndShear, TensionShear, Grips, Azimuth)}
+HOLDS: dict[str, type[TwistHold]] = {h.name: h for h in (EndShear, TensionShear, Grips, GripsAll, Azimuth)}
 
 
 def twist_hold(name: str) -> TwistHold:
