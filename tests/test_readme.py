@@ -199,3 +199,8 @@ def test_the_readme_quotes_the_preset_fits_and_step():
         if ratio != "-":
             assert f"{ratio} at H = {h}" in text
         assert f"{same} at the same twist (H = {h} and {h_20})" in text
+    seeds = {n: (one, two) for n, one, two in
+             re.findall(r"^\| (20|40) \| 0\.5 \| 3\.02 \| 2 \| ([0-9.]+), ([0-9.]+) \|", preset, flags=re.M)}
+    ratio = re.search(r"^\| 40 \| 0\.5 \| 3\.02 \| 2 \|.*\| ([0-9.]+ \+- [0-9.]+) \|$", preset, flags=re.M)[1]
+    assert (f"a second seed gives {seeds['20'][1]} at N = 20 (seed 1: {seeds['20'][0]}) and {seeds['40'][1]} at N = 40 "
+            f"(seed 1: {seeds['40'][0]}), so over the two seeds N = 40 lies {ratio} times above N = 20") in text
