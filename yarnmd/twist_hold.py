@@ -20,8 +20,10 @@ of the pulled ends' force decides whether the yarn keeps its twist:
   tension t pulls them, as the jaws of the paper's experiments hold the fibres; the free
   ends keep t_0 and s. The grips give whatever orthoradial (and radial) force holds them.
 - ``"grips_all"``: every end is held in x and y, the free ends too, and free along z; the
-  free ends keep t_0 and lose s (their grips give whatever orthoradial force holds them). It
-  tells whether the free ends' s, or their freedom to move sideways, matters.
+  free ends keep t_0 and lose s (their grips give whatever orthoradial force holds them). A
+  fibre sliding along its helix turns about the axis, so with both its ends held it cannot:
+  at N = 20, 2.14 turns, ln 2.91 against the grips' 1.90, and at N = 20 and 40, 3.02 turns,
+  no fibre slid up to 1000 t_0 (validation/convergence/sweep_free_ends.toml).
 - ``"azimuth"``: the pulled ends are held on their half-plane through the axis (their
   azimuth) by a stiff spring, and are free radially and along z; the free ends keep t_0
   and s. It tells whether holding the ends' radius, as the grips do, matters.
