@@ -46,13 +46,19 @@ def phases(holds: list[dict], tolerance: float) -> dict[str, float]:
     return out
 
 
-def runs() -> pd.DataFrame:
-    rows = []
+def holds_runs():
+    """(result.json path, the result, its separate stage) of every committed run of the holds
+    schedule that finished, in path order."""
     for path in sorted(glob.glob(str(ROOT / "validation" / "*" / "runs" / "points" / "*" / "result.json"))):
         r = json.loads(Path(path).read_text())
         sep = r.get("stages", {}).get("separate", {})
-        if r.get("status") != "done" or "holds" not in sep:
-            continue
+        if r.get("status") == "done" and "holds" in sep:
+            yield Path(path), r, sep
+
+
+def runs() -> pd.DataFrame:
+    rows = []
+    for path, r, sep in holds_runs():
         c = r["config"]
         split = phases(sep["holds"], sep["hold_ln_tolerance"])
         transits = sum(h["transits"] for h in sep["holds"])

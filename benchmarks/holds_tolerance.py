@@ -19,13 +19,13 @@ costs about the same at every tension: benchmarks/holds_cost.py).
 
 from __future__ import annotations
 
-import glob
-import json
+import sys
 from pathlib import Path
 
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from holds_cost import ROOT, holds_runs  # noqa: E402
 TOLERANCES = (0.1, 0.2)
 
 
@@ -50,17 +50,13 @@ def replay(holds: list[dict], tolerance: float) -> dict | None:
 
 def runs() -> pd.DataFrame:
     rows = []
-    for path in sorted(glob.glob(str(ROOT / "validation" / "*" / "runs" / "points" / "*" / "result.json"))):
-        r = json.loads(Path(path).read_text())
-        sep = r.get("stages", {}).get("separate", {})
-        if r.get("status") != "done" or "holds" not in sep:
-            continue
+    for path, r, sep in holds_runs():
         c, holds = r["config"], sep["holds"]
         row = {"N": c["yarn"]["n_fibres"], "turns": c["protocol"]["twist_turns"], "seed": c["yarn"]["seed"],
                "d_over_l": round(c["yarn"]["fibre_diameter"] / c["yarn"]["bead_spacing"]),
                "prestrain": c["protocol"]["prestrain"], "mu_m": c["material"]["friction"],
                "tolerance": sep["hold_ln_tolerance"], "ln": r["ln_T_M_over_T0"],
-               "transits": sum(h["transits"] for h in holds), "point": Path(path).parent.name}
+               "transits": sum(h["transits"] for h in holds), "point": path.parent.name}
         for tol in TOLERANCES:
             got = replay(holds, tol)
             row[f"ln_{tol:g}"] = None if got is None else got["ln"]
