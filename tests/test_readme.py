@@ -192,6 +192,12 @@ def test_the_readme_quotes_the_preset_fits_and_step():
     assert (f"N = 20 gives ln = {slope} H + {intercept} (+- {slope_se} and {intercept_se}) over H = {h_min} to "
             f"{h_max} ({points} points; through the origin alpha = {alpha} +- {alpha_se})") in text
     assert f"slope within 15 % of 0.85: {slope_ok}; intercept within 0.15 of zero: {intercept_ok}" in text
+    fit40 = re.search(r"^\| 40 \| 0\.5 \| (\d+) \| ([0-9.]+)-([0-9.]+) \| ([0-9.]+) \+- ([0-9.]+) \| ([0-9.]+) \+- ([0-9.]+) \| "
+                      r"(-?[0-9.]+) \+- ([0-9.]+) \| (yes|no) \| (yes|no) \|$", preset, flags=re.M)
+    points, h_min, h_max, alpha, alpha_se, slope, slope_se, intercept, intercept_se, slope_ok, intercept_ok = fit40.groups()
+    assert (f"N = 40 gives ln = {slope} H + {intercept} (+- {slope_se} and {intercept_se}) over H = {h_min} to "
+            f"{h_max} ({points} points; through the origin {alpha} +- {alpha_se}): slope within 15 %: {slope_ok}; "
+            f"intercept: {intercept_ok}") in text
     rows = re.findall(r"^\| 0\.5 \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.-]+ \| ([0-9.-]+) \| (?:yes|no|-) \| "
                       r"([0-9.]+) \| ([0-9.]+) \|$", preset, flags=re.M)
     assert rows
