@@ -26,6 +26,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from holds_cost import ROOT, holds_runs  # noqa: E402
+
 TOLERANCES = (0.1, 0.2)
 
 
