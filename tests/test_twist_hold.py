@@ -25,7 +25,7 @@ def _run(tmp, name, *overrides):
 def holds(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("holds")
     return {h: _run(tmp, h, "protocol.twist_turns=1", f"protocol.twist_hold={h}")
-            for h in ("shear", "tension", "grips", "grips_all", "azimuth")}
+            for h in ("shear", "tension", "grips", "grips_no_s", "grips_all", "azimuth")}
 
 
 def _kept(r):
@@ -54,6 +54,13 @@ def test_gripping_the_free_ends_too_keeps_the_twist_and_the_amplification(holds)
     # measured: 0.999 (ln 1.10 against the grips' 1.00); the free ends lose s but are held in x and y
     assert _kept(holds["grips_all"]) > 0.98
     assert holds["grips_all"]["ln_T_M_over_T0"] > 1.2 * holds["shear"]["ln_T_M_over_T0"]
+
+
+def test_taking_the_free_ends_s_away_lets_them_untwist_and_lowers_the_amplification(holds):
+    # measured: twist kept 0.984 against the grips' 0.998 and the fixed shear's 0.914;
+    # ln 0.890 against the grips' 1.000
+    assert _kept(holds["shear"]) < _kept(holds["grips_no_s"]) < _kept(holds["grips"]) - 0.01
+    assert holds["grips_no_s"]["ln_T_M_over_T0"] < holds["grips"]["ln_T_M_over_T0"] - 0.05
 
 
 def test_the_holds_start_from_the_same_twisted_yarn(holds):

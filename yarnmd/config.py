@@ -171,8 +171,9 @@ class Protocol(Section):
                              "direction along the helix (the ends spread once fibres slide); 'shear': s stays "
                              "t_0 r theta / L (yarnmd < 0.4: the yarn untwists under load); 'azimuth': held "
                              "on their half-plane through the axis, free radially and along z; 'grips_all': every end, "
-                             "the free ones too, held in x and y (the free ends keep t_0 and lose s)", "",
-                             _one_of("shear", "tension", "grips", "grips_all", "azimuth"))
+                             "the free ones too, held in x and y (the free ends keep t_0 and lose s); 'grips_no_s': as 'grips', "
+                             "but the free ends lose s (they keep t_0 and stay free in x and y)", "",
+                             _one_of("shear", "tension", "grips", "grips_no_s", "grips_all", "azimuth"))
     loading_rate: float = _param(0.02, "force mode: growth rate of ln(t / t_0) per transit time L / c, "
                                  "c = sqrt(E / rho) (at 0.02 half the rate moves ln by < 5 % at the largest H of N = 20 "
                                  "and 40, by 6 to 8 % at H = 1.7; N = 100 needs 0.01: validation/fig2c)", "1 / (L/c)", _positive)

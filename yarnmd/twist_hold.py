@@ -24,6 +24,9 @@ of the pulled ends' force decides whether the yarn keeps its twist:
   fibre sliding along its helix turns about the axis, so with both its ends held it cannot:
   at N = 20, 2.14 turns, ln 2.91 against the grips' 1.90, and at N = 20 and 40, 3.02 turns,
   no fibre slid up to 1000 t_0 (validation/convergence/sweep_free_ends.toml).
+- ``"grips_no_s"``: the pulled ends gripped as by ``"grips"``; the free ends keep t_0 along z,
+  lose s, and stay free in x and y. Against the grips it removes the free ends' s and
+  nothing else (validation/convergence/sweep_free_ends.toml).
 - ``"azimuth"``: the pulled ends are held on their half-plane through the axis (their
   azimuth) by a stiff spring, and are free radially and along z; the free ends keep t_0
   and s. It tells whether holding the ends' radius, as the grips do, matters.
@@ -140,6 +143,15 @@ class TensionShear(TwistHold):
                           f"/(sqrt((x-v_yarn_xc)^2+(y-v_yarn_yc)^2)+1e-12)")
 
 
+def grip_pulled_ends(sim) -> None:
+    """Hold the pulled ends (brush A's bottom ends, brush B's top ends) in x and y, free along z."""
+    sim.engine.command("""
+        group pulled_ends union bottom_A top_B
+        velocity pulled_ends set 0 0 NULL units box
+        fix grip_xy pulled_ends setforce 0 0 NULL
+    """)
+
+
 class Grips(TwistHold):
     """The pulled ends are held in x and y, free along z; the free ends keep t_0 and s."""
 
@@ -147,11 +159,17 @@ class Grips(TwistHold):
 
     def apply(self, sim):
         free_end_shear(sim)
-        sim.engine.command("""
-            group pulled_ends union bottom_A top_B
-            velocity pulled_ends set 0 0 NULL units box
-            fix grip_xy pulled_ends setforce 0 0 NULL
-        """)
+        grip_pulled_ends(sim)
+
+
+class GripsNoShear(TwistHold):
+    """The pulled ends are held in x and y, free along z, as by ``grips``; the free ends keep t_0
+    along z and stay free in x and y, but carry no s. One change from ``grips``: the free ends' s."""
+
+    name = "grips_no_s"
+
+    def apply(self, sim):
+        grip_pulled_ends(sim)
 
 
 class GripsAll(TwistHold):
@@ -203,7 +221,7 @@ class Azimuth(TwistHold):
         """)
 
 
-HOLDS: dict[str, type[TwistHold]] = {h.name: h for h in (EndShear, TensionShear, Grips, GripsAll, Azimuth)}
+HOLDS: dict[str, type[TwistHold]] = {h.name: h for h in (EndShear, TensionShear, Grips, GripsNoShear, GripsAll, Azimuth)}
 
 
 def twist_hold(name: str) -> TwistHold:
