@@ -94,10 +94,11 @@ def test_the_preset_seeds_give_each_seeds_ln_and_the_ratio_of_means(summarize):
     preset = summarize.PRESET
     rows = [(20, 1, 2.9), (20, 2, 3.0), (20, 3, 3.1), (40, 1, 3.3), (40, 2, 3.5)]
     every = pd.DataFrame([{"setting": preset if seed == 1 else f"{preset}_seed={seed}", "N": n, "mu_m": 0.5,
-                           "turns": 3.02, "H": 2.6, "ln": ln} for n, seed, ln in rows]
-                         + [{"setting": preset, "N": 20, "mu_m": 0.5, "turns": 1.9, "H": 1.1, "ln": 1.6},
-                            {"setting": preset, "N": 40, "mu_m": 1.0, "turns": 3.02, "H": 5.2, "ln": 5.0},
-                            {"setting": f"{preset}_seed=2", "N": 40, "mu_m": 1.0, "turns": 3.02, "H": 5.2, "ln": 5.2}])
+                           "turns": 3.02, "H": 2.6, "ln": ln, "seed": seed} for n, seed, ln in rows]
+                         + [{"setting": preset, "N": 20, "mu_m": 0.5, "turns": 1.9, "H": 1.1, "ln": 1.6, "seed": 1},
+                            {"setting": preset, "N": 40, "mu_m": 1.0, "turns": 3.02, "H": 5.2, "ln": 5.0, "seed": 1},
+                            {"setting": f"{preset}_seed=2", "N": 40, "mu_m": 1.0, "turns": 3.02, "H": 5.2, "ln": 5.2,
+                             "seed": 2}])
     by = {(r["N"], r["mu_m"]): r for r in summarize.preset_seeds(every.sample(frac=1, random_state=0))}
     assert set(by) == {(20, 0.5), (40, 0.5), (40, 1.0)}
     low, high = by[20, 0.5], by[40, 0.5]

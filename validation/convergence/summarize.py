@@ -61,7 +61,7 @@ def point_row(folder: Path, setting: str) -> dict | None:
             "bracket": r["stages"]["separate"].get("holds_bracket_ln_t"),
             "holds": r["stages"]["separate"].get("holds"),
             "l_over_d": r["config"]["yarn"]["bead_spacing"] / r["config"]["yarn"]["fibre_diameter"],
-            "point": folder.name}
+            "seed": r["config"]["yarn"]["seed"], "point": folder.name}
 
 
 #: fig. 2(c)'s runs of the base series at half the rate, 0.01 per L/c (the rate's first step)
@@ -394,12 +394,10 @@ def write_preset(df: pd.DataFrame) -> None:
 
 def preset_seeds(every: pd.DataFrame) -> list[dict]:
     """Per (N, mu_m, turns) run at two seeds or more under the preset (settings PRESET and
-    PRESET_seed=k): each seed's ln in seed order, the mean H, the mean ln and its standard
+    PRESET_seed=k; the seed is the config's, column ``seed``): each seed's ln in seed order, the mean H, the mean ln and its standard
     deviation (ddof 1), and at N = 40 the ratio of its mean to N = 20's at the same twist, with
     the error of the ratio from the two standard errors of the means (NaN where N = 20 has fewer
     than two seeds there)."""
-    seed = lambda s: int(s.rsplit("_seed=", 1)[1]) if "_seed=" in s else 1  # noqa: E731
-    every = every.assign(seed=every["setting"].map(seed))
     stats = {}
     for (n, mu, turns), g in every.groupby(["N", "mu_m", "turns"]):
         if len(g) >= 2:
