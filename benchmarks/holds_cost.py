@@ -36,9 +36,9 @@ def phases(holds: list[dict], tolerance: float) -> dict[str, float]:
     out = {"climb": 0.0, "search": 0.0, "confirm": 0.0}
     lo, hi, slid_once, narrow = 0.0, None, False, False
     for h in holds:
-        phase = "confirm" if narrow else ("search" if slid_once or h["outcome"] == "slides" else "climb")
+        phase = "confirm" if narrow else ("search" if slid_once or h["outcome"] != "rests" else "climb")
         out[phase] += h["transits"]
-        if h["outcome"] == "slides":
+        if h["outcome"] != "rests":
             slid_once, hi = True, h["ln_t"]
         else:
             lo = h["ln_t"]

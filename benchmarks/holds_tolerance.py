@@ -36,7 +36,7 @@ def replay(holds: list[dict], tolerance: float) -> dict | None:
     lo, hi, hi_from, transits = 0.0, None, None, 0.0
     for h in holds:
         transits += h["transits"]
-        if h["outcome"] == "slides":
+        if h["outcome"] != "rests":
             hi, hi_from = h["ln_t"], h["from_ln_t"]
         else:
             lo = h["ln_t"]

@@ -30,8 +30,8 @@ class CapacityYarn:
     """Not a yarn: at rest while ln(t / t_0) <= ``capacity``; above, every fibre slides at
     ``mobility`` (m/s) times the excess tension (t - t_c) / t_0."""
 
-    def __init__(self, capacity: float, mobility: float = 1.0):
-        self.capacity, self.mobility = capacity, mobility
+    def __init__(self, capacity: float, mobility: float = 1.0, rupture: float = math.inf):
+        self.capacity, self.mobility, self.rupture = capacity, mobility, rupture  # a fibre breaks above ln t = rupture
 
     def slip_speed(self, ln_t: float, time: float = 0.0) -> float:
         return self.mobility * max(math.exp(ln_t) - math.exp(self.capacity), 0.0)
@@ -46,7 +46,7 @@ class FakeEngine:
 
 
 def fake_sim(*overrides):
-    return SimpleNamespace(config=load_config(overrides=list(overrides)), engine=FakeEngine(),
+    return SimpleNamespace(config=load_config(overrides=list(overrides)), engine=FakeEngine(), broken_bonds=lambda: 0,
                            beads=SimpleNamespace(stretching_tension=1.0, transit_time=TRANSIT,
                                                  sound_speed=LENGTH / TRANSIT),
                            geometry=SimpleNamespace(fibre_diameter=1.0, length=LENGTH, n_fibres=N_FIBRES))
@@ -98,7 +98,8 @@ class FakeStage(ForceSeparation):
         self.last_slips, self.last_time = slips, sim.engine.time
         creep = self.schedule.creep_speed(sim, t)
         row = {"t": t, "t_over_t0": t, "median_slip": float(np.median(slips)), "creep_speed": creep,
-               "sliding_fraction": float(np.mean(speed > sim.config.protocol.sliding_factor * creep))}
+               "sliding_fraction": float(np.mean(speed > sim.config.protocol.sliding_factor * creep)),
+               "broken_bonds": int(ln_t > self.yarn.rupture)}
         self.history.append(row)
         return self.schedule.advance(self, sim, row, speed)
 
@@ -221,6 +222,18 @@ def test_holds_without_any_capacity_bracket_t_0():
     r = stage.schedule.results()
     assert r["holds_bracket_ln_t"][0] == 0.0 and r["t_rested_over_t0"] == 1.0
     assert all(h["outcome"] == "slides" for h in r["holds"])
+
+
+@pytest.mark.parametrize("capacity, rupture, mode", [(3.0, 1.0, "breaking"), (0.6, 1.0, "sliding")])
+def test_holds_that_break_fibres_bound_t_M_and_say_the_yarn_failed_by_breaking(capacity, rupture, mode):
+    stage, _ = separate(Holds(), CapacityYarn(capacity, rupture=rupture))
+    r = stage.schedule.results()
+    lo, hi = r["holds_bracket_ln_t"]
+    assert lo <= min(capacity, rupture) <= hi and hi - lo <= 0.05
+    assert r["failure_mode"] == mode
+    broke = [h for h in r["holds"] if h["outcome"] == "breaks"]
+    assert all(h["ln_t"] > rupture and h["broken_bonds"] == 1 for h in broke)
+    assert bool(broke) == (mode == "breaking")
 
 
 def test_holds_double_their_step_until_one_slides_then_bisect():
@@ -375,10 +388,11 @@ def tiny(tmp_path_factory):
             return results[name]
         folder = build(load_config(overrides=TINY + [f"protocol.twist_turns={turns:g}", *overrides]),
                        tmp / name).directory
-        if turns in twisted:
-            copy_stages(twisted[turns], folder, ("stretch", "twist"))
+        yarn = (turns, tuple(o for o in overrides if o.startswith("material.")))  # what the twist's restart keeps
+        if yarn in twisted:
+            copy_stages(twisted[yarn], folder, ("stretch", "twist"))
         result = run(folder, quiet=True)
-        twisted.setdefault(turns, folder)
+        twisted.setdefault(yarn, folder)
         results[name] = result
         print(name, result["T_M_over_T0"], result["ln_T_M_over_T0"], result["steps"]["separate"])
         return result
@@ -454,3 +468,18 @@ def test_holds_twice_as_long_give_the_same_bracket_and_it_is_where_the_rate_goes
     # every hold that rested held the whole hold time; the last is the bracket's lower end
     rested = [h for h in long["stages"]["separate"]["holds"] if h["outcome"] == "rests"]
     assert max(h["ln_t"] for h in rested) == lo2 and all(h["transits"] > 19.9 for h in rested)
+
+
+@pytest.mark.lammps
+def test_holds_of_a_yarn_that_breaks_find_t_M_just_below_the_rupture_tension(tiny):
+    # measured, 1 turn (the holds' t_M without rupture: 0.96): t_r = 1.8 t_0 (ln 0.588) gives the
+    # bracket [0.531, 0.5625], t_r = 2 t_0 (ln 0.693) [0.656, 0.6875]; every hold above broke
+    # bonds, every one below rested; the untwisted yarn slides at t_0 whatever t_r
+    for ratio in (1.8, 2.0):
+        r = tiny(1, "protocol.loading_schedule=holds", "protocol.hold_time=10", f"material.rupture_strain={ratio}e-3")
+        lo, hi = _bracket(r)
+        assert r["failure_mode"] == "breaking"
+        assert math.log(ratio) - 0.1 < lo < hi <= math.log(ratio)
+        assert {h["outcome"] for h in r["stages"]["separate"]["holds"]} == {"rests", "breaks"}
+    untwisted = tiny(0, "protocol.loading_schedule=holds", "protocol.hold_time=10", "material.rupture_strain=1.8e-3")
+    assert untwisted["failure_mode"] == "sliding" and _bracket(untwisted)[0] == 0.0

@@ -125,6 +125,16 @@ def test_a_separation_seeded_with_copy_stages_starts_from_the_source_yarn(twiste
     assert r["T_M_over_T0"] == pytest.approx(frozen["T_M_over_T0"], rel=1e-6)
 
 
+def test_copy_stages_refuses_a_folder_whose_yarn_the_restart_would_not_describe(twisted_dir, tmp_path):
+    # the restart keeps the source's bonds: a rupture strain set only in the copy would not act
+    folder = build(load_config(overrides=TINY + ["protocol.twist_turns=1", "material.rupture_strain=5e-3"]),
+                   tmp_path / "copy").directory
+    with pytest.raises(YarnmdError, match=r"differ in material.rupture_strain: None against 0.005, which the restart "
+                                          r"of twist keeps from the source; nothing copied"):
+        copy_stages(twisted_dir / "frozen", folder, ("stretch", "twist"))
+    assert not (folder / STATE_FILE).exists()
+
+
 def test_copy_stages_refuses_a_source_whose_stages_are_not_done(tmp_path):
     source = build(load_config(overrides=TINY), tmp_path / "unrun").directory
     folder = build(load_config(overrides=TINY), tmp_path / "copy").directory

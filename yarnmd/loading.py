@@ -302,7 +302,9 @@ class Holds(LoadingSchedule):
     at rest does not move: advances of 1e-5 to 2e-4 d were measured on the 4-fibre yarn).
     A hold ends early, sliding, when half the fibres advanced HOLD_RUN d since its half, or
     when the median fibre has slipped ``separation_slip`` L since the ramp (a brush running
-    away, which a long hold would let go far). It *rests* otherwise. Inertia sets the
+    away, which a long hold would let go far). It ends at once when a fibre breaks
+    (``material.rupture_strain``): it *breaks*, and counts as a hold that slid; the run's
+    failure mode is breaking when a hold at the final hi broke. It *rests* otherwise. Inertia sets the
     resolution: two free brushes under an excess tension x t_0, at rest when the ramp ends,
     slip past each other by (5 / 16) prestrain x (c T)^2 / L over the last quarter of a hold
     of T, so the holds see an excess above about 3.2 HOLD_SLIP d L / (prestrain (c T)^2):
@@ -349,7 +351,11 @@ class Holds(LoadingSchedule):
         self.marks: dict[float, np.ndarray] = {}  # the slips at 1/4 (ramp end), 1/2 and 3/4 of the hold
 
     def started(self, stage, sim):
-        self.rested = stage.snapshot(sim, "hold")  # the last state that rested: t_0, as the twist left it
+        self.rest_here(stage, sim)  # the last state that rested: t_0, as the twist left it
+
+    def rest_here(self, stage, sim):
+        """The yarn rests now: keep its state (a restart file) and its broken bonds."""
+        self.rested, self.rested_broken = stage.snapshot(sim, "hold"), sim.broken_bonds()
 
     def ramp_time_s(self, sim) -> float:
         return HOLD_RAMP_FRACTION * self.hold_time * sim.beads.transit_time
@@ -384,13 +390,16 @@ class Holds(LoadingSchedule):
         last, before = slips - third, third - half
         moving = float(np.mean((last > HOLD_SLIP * d) & (last > HOLD_SLOWING * before)))
         row.update({"hold_ln_t": self.target, "moved_fraction": moving if held >= self.hold_time else run})
-        slid = run >= 0.5 or pulled_out
+        broke = row["broken_bonds"] > self.rested_broken  # fibres broke: the yarn failed, at once
+        slid = run >= 0.5 or pulled_out or broke
         if not slid and held < self.hold_time:
             return False
         slid = slid or moving >= 0.5
-        self.holds.append({"ln_t": self.target, "from_ln_t": self.ramp_ln, "outcome": "slides" if slid else "rests",
+        self.holds.append({"ln_t": self.target, "from_ln_t": self.ramp_ln,
+                           "outcome": "breaks" if broke else ("slides" if slid else "rests"),
                            "transits": (sim.engine.time - self.ramp_time) / sim.beads.transit_time,
                            "moving_fraction": moving, "run_fraction": run,
+                           "broken_bonds": row["broken_bonds"] - self.rested_broken,
                            "median_last_quarter_over_d": float(np.median(last)) / d,
                            "median_third_quarter_over_d": float(np.median(before)) / d})
         if slid:
@@ -419,7 +428,7 @@ class Holds(LoadingSchedule):
             self.start_hold(target, self.rested["time"])
             stage.restart_from(sim, self.rested)
         else:
-            self.rested = stage.snapshot(sim, "hold")
+            self.rest_here(stage, sim)
             self.start_hold(target, sim.engine.time)
             self.set_tension(sim)
         return False
@@ -429,7 +438,10 @@ class Holds(LoadingSchedule):
 
     def results(self):
         lo, hi = self.lo, self.hi
+        # the yarn failed as the holds at hi did: by breaking if any of them broke fibres
+        at_hi = [h["outcome"] for h in self.holds if hi is not None and abs(h["ln_t"] - hi) < 1e-12]
         return {"holds": self.holds, "holds_bracket_ln_t": [lo, hi], "hold_time": self.hold_time,
+                "failure_mode": "breaking" if "breaks" in at_hi else "sliding",
                 "hold_ln_tolerance": self.tolerance,
                 "t_rested_over_t0": math.exp(lo), "t_slid_over_t0": None if hi is None else math.exp(hi)}
 

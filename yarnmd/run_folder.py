@@ -184,15 +184,42 @@ class RunState:
                                          "the folder with yarnmd build --force")
 
 
+#: what a restart file keeps of the yarn that the stretch and twist made (its bonds, contacts and
+#: packing), with the protocol's values that shape them: a folder seeded with copy_stages must
+#: agree on these with its source, or it would go on from another yarn than its config describes
+PREPARATION_FIELDS = {
+    "yarn": None,  # every field
+    "material": None,
+    "protocol": ("prestrain", "twist_turns", "twist_ramp_time", "twist_friction", "stretch_time", "twist_time",
+                 "settle_time", "preparation_damping", "twist_control"),
+    "numerics": ("contact_model", "hooke_overlap", "bead_rotation"),
+}
+
+
+def preparation_difference(source: Path, folder: Path) -> str | None:
+    """The first field of PREPARATION_FIELDS whose value differs between the two folders'
+    config.toml, as 'section.key: source value against folder value'; None when they agree."""
+    import tomllib
+
+    configs = [tomllib.loads((f / "config.toml").read_text()) for f in (source, folder)]
+    for section, keys in PREPARATION_FIELDS.items():
+        a, b = (c.get(section, {}) for c in configs)
+        for key in keys or sorted(set(a) | set(b)):
+            if a.get(key) != b.get(key):
+                return f"{section}.{key}: {a.get(key)!r} against {b.get(key)!r}"
+    return None
+
+
 def copy_stages(source: Path, folder: Path, stages: tuple[str, ...]) -> None:
     """Seed run folder ``folder`` with the first finished ``stages`` of run folder ``source``.
 
     Copies those stages' files and their part of state.json (with their checksums), so
     ``yarnmd run`` in ``folder`` resumes after them; a later stage (one whose config differs,
     a loading rate) then starts from exactly the yarn ``source`` had, and ``folder`` records
-    its own config hash at its first run. ``folder`` must have no state.json yet;
-    RunFolderError if it has one, or if ``source`` has not finished ``stages``, in that order,
-    first.
+    its own config hash at its first run. ``folder`` must have no state.json yet, and both
+    configs must agree on PREPARATION_FIELDS (a restart keeps the source's bonds and contacts:
+    a rupture strain set only in ``folder`` would not be used); RunFolderError if it has one,
+    if ``source`` has not finished ``stages``, in that order, first, or if the configs differ.
     """
     source, folder = Path(source), Path(folder)
     if (folder / STATE_FILE).exists():
@@ -203,6 +230,10 @@ def copy_stages(source: Path, folder: Path, stages: tuple[str, ...]) -> None:
         raise RunFolderError(f"copy: {str(source)!r} has not finished {', '.join(stages)} first "
                              f"(its stages: {', '.join(data['order']) or 'none'}); nothing copied")
     state.check_files(required=(f"{stages[-1]}.restart",))
+    difference = preparation_difference(source, folder)
+    if difference is not None:
+        raise RunFolderError(f"copy: {str(folder)!r} and {str(source)!r} differ in {difference}, which the "
+                             f"restart of {stages[-1]} keeps from the source; nothing copied")
     for stage in stages:
         for name in stage_files(stage):
             for candidate in (name, name + ".gz"):

@@ -337,8 +337,9 @@ def result_record(sim: Simulation, state: RunState) -> dict:
         "broken_bonds_in_twist": stages["twist"].get("broken_bonds", 0),
         # breaking: bonds broke during the separation (t_M is about the rupture tension);
         # sliding: none did (with twisting clamps, bonds may already have broken in the twist)
-        "failure_mode": ("breaking" if sep.get("broken_bonds", 0) > stages["twist"].get("broken_bonds", 0)
-                         else "sliding"),
+        # (the holds restart from a rested state after each failed hold, so they say it themselves)
+        "failure_mode": sep.get("failure_mode") or (
+            "breaking" if sep.get("broken_bonds", 0) > stages["twist"].get("broken_bonds", 0) else "sliding"),
         "ln_T_M_over_T0": math.log(sep["t_M_over_t0"]) if sep["t_M_over_t0"] > 0 else float("nan"),
         **model_predictions(sim.geometry.kind, H),
         "steps": {name: s["steps"] for name, s in stages.items()},

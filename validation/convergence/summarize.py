@@ -335,7 +335,7 @@ def write_holds(every: pd.DataFrame) -> None:
     for r in every.dropna(subset=["holds"]).sort_values("point").itertuples():
         lo, hi = r.bracket
         early = [f"({h['ln_t']:.3f}, {h['ln_t'] - h['from_ln_t']:.3f})" for h in r.holds
-                 if h["outcome"] == "slides" and h["ln_t"] <= lo + 1e-9]
+                 if h["outcome"] != "rests" and h["ln_t"] <= lo + 1e-9]
         lines.append(f"| {r.point} | [{lo:.3f}, {hi:.3f}] | {', '.join(early) or '-'} |")
     (HERE / "holds.md").write_text("\n".join(lines) + "\n")
 
