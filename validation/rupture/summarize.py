@@ -28,9 +28,21 @@ import matplotlib.pyplot as plt  # noqa: E402
 HERE = Path(__file__).resolve().parent
 
 
+#: each root's numerics: sweep.toml to sweep_3.toml (l = d/2, prestrain 1e-3, the probe at 0.02 per L/c),
+#: and sweep_preset.toml (issue 23's `--preset paper`: l = d/3, prestrain 1e-4, holds of 40 L/c)
+ROOTS = {"runs": "d/2, 1e-3, probe", "runs_preset": "preset"}
+
+
 def load_runs():
     rows = []
-    for r in point_results(HERE / "runs"):
+    for root, numerics in ROOTS.items():
+        rows += load_root(HERE / root, numerics)
+    return pd.DataFrame(rows).sort_values(["numerics", "twist_hold", "N", "eps_r", "H"], ignore_index=True)
+
+
+def load_root(root: Path, numerics: str) -> list[dict]:
+    rows = []
+    for r in point_results(root):
         name = r["point"]
         if r.get("rupture_strain") is None:
             print(f"skipped {name}: no rupture_strain")
@@ -39,14 +51,14 @@ def load_runs():
         t_r = r["rupture_strain"] / prestrain
         rows.append({
             # yarnmd before 0.4 held the twist by a fixed end shear; 0.4's sweep_3 by grips
-            "twist_hold": r["config"]["protocol"].get("twist_hold", "shear"),
-            "run": name, "N": r["N"], "mu_m": r["mu_m"], "eps_r": r["rupture_strain"],
+            "twist_hold": r["config"]["protocol"].get("twist_hold", "shear"), "numerics": numerics,
+            "L_over_R": r["config"]["yarn"]["length_over_radius"], "run": name, "N": r["N"], "mu_m": r["mu_m"], "eps_r": r["rupture_strain"],
             "prestrain": prestrain, "t_r_over_t0": t_r,
             "theta_turns": r["theta_turns"], "gamma": r["gamma"], "H": r["H"],
             "T_M_over_T0": r["T_M_over_T0"], "T_M_over_t_r": r["T_M_over_T0"] / t_r,
             "failure_mode": r["failure_mode"], "broken_bonds": r["broken_bonds"],
         })
-    return pd.DataFrame(rows).sort_values(["twist_hold", "N", "eps_r", "H"], ignore_index=True)
+    return rows
 
 
 def locate_h_c(s):
@@ -68,7 +80,7 @@ def main():
     columns = {"theta_turns": "theta (turns)", "gamma": "gamma", "H": "H", "T_M_over_T0": "T_M/T_0",
                "T_M_over_t_r": "T_M/t_r", "failure_mode": "failure mode", "broken_bonds": "broken bonds"}
     sections, summary = [], []
-    for (hold, n, eps_r), s in runs.groupby(["twist_hold", "N", "eps_r"]):
+    for (numerics, hold, n, eps_r), s in runs.groupby(["numerics", "twist_hold", "N", "eps_r"]):
         t_r = s.t_r_over_t0.iloc[0]
         assert np.allclose(s.t_r_over_t0, t_r), f"N={n}, eps_r={eps_r:g}: mixed prestrains"
         last_slide, first_break, exceptions = locate_h_c(s)
@@ -79,14 +91,15 @@ def main():
         if len(exceptions):
             where += "; sliding above the first breaking run (exceptions): " + ", ".join(
                 f"H = {e.H:.3g} (T_M/T_0 = {e.T_M_over_T0:.3g})" for e in exceptions.itertuples())
-        title = f"## twist hold {hold}: N = {n}, eps_r = {eps_r:g} (t_r = {t_r:g} t_0, mu_m = {s.mu_m.iloc[0]:g})"
+        title = (f"## {numerics}, twist hold {hold}: N = {n}, L/R = {s.L_over_R.iloc[0]:g}, eps_r = {eps_r:g} "
+                 f"(t_r = {t_r:g} t_0, mu_m = {s.mu_m.iloc[0]:g})")
         shown = s[list(columns)].copy()
         numeric = ["theta_turns", "gamma", "H"]  # the untwisted runs carry round-off like 1e-17
         shown[numeric] = shown[numeric].where(shown[numeric].abs() > 1e-9, 0.0)
         table = shown.rename(columns=columns).to_markdown(index=False, floatfmt=".3g")
         sections.append(f"{title}\n\n{table}\n\n{where}\n")
         summary.append({
-            "twist hold": hold, "N": n, "eps_r": eps_r, "t_r/t_0": t_r,
+            "numerics": numerics, "twist hold": hold, "N": n, "L/R": s.L_over_R.iloc[0], "eps_r": eps_r, "t_r/t_0": t_r,
             "last sliding H": last_slide, "first breaking H": first_break,
             "eq. 6b H_c": inverse_amplification(t_r, amplification_continuous),
             "eq. 2 H_c": np.log(t_r) / 0.75,
@@ -104,10 +117,10 @@ def main():
 
 def plot(runs):
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    for i, ((hold, n, eps_r), s) in enumerate(runs.groupby(["twist_hold", "N", "eps_r"])):
+    for i, ((numerics, hold, n, eps_r), s) in enumerate(runs.groupby(["numerics", "twist_hold", "N", "eps_r"])):
         colour = f"C{i}"
         t_r = s.t_r_over_t0.iloc[0]
-        label = f"{hold}, N = {n}, $\\epsilon_r$ = {eps_r:g}"
+        label = f"{numerics}, {hold}, N = {n}, $\\epsilon_r$ = {eps_r:g}"
         slide, brk = s[s.failure_mode == "sliding"], s[s.failure_mode == "breaking"]
         if len(slide):
             ax.plot(slide.H, slide.T_M_over_T0, "o", color=colour, label=f"{label}, sliding")
