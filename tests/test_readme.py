@@ -205,8 +205,13 @@ def test_the_readme_quotes_the_preset_fits_and_step():
         if ratio != "-":
             assert f"{ratio} at H = {h}" in text
         assert f"{same} at the same twist (H = {h} and {h_20})" in text
-    seeds = {n: (one, two) for n, one, two in
-             re.findall(r"^\| (20|40) \| 0\.5 \| 3\.02 \| 2 \| ([0-9.]+), ([0-9.]+) \|", preset, flags=re.M)}
-    ratio = re.search(r"^\| 40 \| 0\.5 \| 3\.02 \| 2 \|.*\| ([0-9.]+ \+- [0-9.]+) \|$", preset, flags=re.M)[1]
-    assert (f"a second seed gives {seeds['20'][1]} at N = 20 (seed 1: {seeds['20'][0]}) and {seeds['40'][1]} at N = 40 "
-            f"(seed 1: {seeds['40'][0]}), so over the two seeds N = 40 lies {ratio} times above N = 20") in text
+    seeds = {n: lns.split(", ") for n, lns in
+             re.findall(r"^\| (20|40) \| 0\.5 \| 3\.02 \| \d \| ([0-9., ]+) \|", preset, flags=re.M)}
+    assert len(seeds["20"]) == 3 and len(seeds["40"]) == 2
+    ratio = re.search(r"^\| 40 \| 0\.5 \| 3\.02 \| \d \|.*\| ([0-9.]+) \+- ([0-9.]+) \|$", preset, flags=re.M)
+    assert (f"seeds 2 and 3 give {seeds['20'][1]} and {seeds['20'][2]} at N = 20 (seed 1: {seeds['20'][0]}), and "
+            f"seed 2 gives {seeds['40'][1]} at N = 40 (seed 1: {seeds['40'][0]}), so over the seeds N = 40 lies "
+            f"{ratio[1]} +- {ratio[2]} times above N = 20") in text
+    # how many of its errors the ratio lies from no step (preset.md rounds both to two decimals)
+    sigmas = re.search(r"and ([0-9.]+) of its errors from no step", text)[1]
+    assert float(sigmas) == pytest.approx((float(ratio[1]) - 1) / float(ratio[2]), abs=0.25)
