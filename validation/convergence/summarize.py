@@ -82,6 +82,8 @@ D4_HOLDS = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.
 SWEEP_SETTINGS = ({p.name: PRESET for p in load_sweep(HERE / "sweep_fig2c_preset.toml").points()}
                   | {p.name: f"{PRESET}_seed={p.config.yarn.seed}"
                      for p in load_sweep(HERE / "sweep_fig2c_preset_seeds.toml").points()}
+                  | {p.name: f"{PRESET}_twist_hold=grips_no_s"
+                     for p in load_sweep(HERE / "sweep_free_ends_preset.toml").points()}
                   | {p.name: D4_HOLDS for p in load_sweep(HERE / "sweep_preset.toml").points()})
 
 
@@ -377,7 +379,7 @@ def write_preset(df: pd.DataFrame) -> None:
         lines.append(f"| {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | {fmt(r['ln_20'])} | "
                      f"{fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} | {fmt(r['H_20_same_twist'])} | "
                      f"{fmt(r['ratio_same_twist'], digits=2)} |")
-    seeds = preset_seeds(df[df["setting"].str.startswith(PRESET)])
+    seeds = preset_seeds(df[df["setting"].str.fullmatch(re.escape(PRESET) + r"(_seed=\d+)?")])  # not other changes
     if seeds:
         lines += ["", "Over the seeds (seed 1 above, 2 and 3 from sweep_fig2c_preset_seeds.toml; the seed draws the "
                   "packing, the brush assignment and the bead phases); 'ratio of means': N = 40's mean over N = 20's at "
