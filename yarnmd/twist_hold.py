@@ -26,7 +26,9 @@ of the pulled ends' force decides whether the yarn keeps its twist:
   no fibre slid up to 1000 t_0 (validation/convergence/sweep_free_ends.toml).
 - ``"grips_no_s"``: the pulled ends gripped as by ``"grips"``; the free ends keep t_0 along z,
   lose s, and stay free in x and y. Against the grips it removes the free ends' s and
-  nothing else (validation/convergence/sweep_free_ends.toml).
+  nothing else: on fig. 2(c)'s N = 20 and 40 yarns ln falls by 0.94 to 1.35 at every H, the
+  free fits' intercepts go from 0.78 and 1.50 to 0.00 and 0.18, and N = 40 stays 1.20 to 1.32
+  times above N = 20 at equal H (validation/convergence/sweep_free_ends.toml, docs/physics.md).
 - ``"azimuth"``: the pulled ends are held on their half-plane through the axis (their
   azimuth) by a stiff spring, and are free radially and along z; the free ends keep t_0
   and s. It tells whether holding the ends' radius, as the grips do, matters.
