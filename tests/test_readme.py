@@ -173,11 +173,28 @@ def test_the_readme_step_table_is_step_md():
     assert f"| {equal('loading_schedule=holds')}; {equal('loading_rate=0.01')} |" in text
     assert f"| {equal('contact_modulus=2.5e+08')}; {equal('contact_modulus=4e+09')} |" in text
     assert f"| {equal('twist_hold=azimuth')} |" in text
+    assert f"| free ends' s | taken away, the free ends keep t_0 (`twist_hold = \"grips_no_s\"`) | {equal('twist_hold=grips_no_s')} |" in text
     assert f"| prestrain | 1e-4, with holds of 40 L/c | {equal('prestrain=0.0001_loading_schedule=holds_hold_time=40')} |" in text
     packing, base = rows[("packing_fraction=0.9", 2.14)]["same"], rows[("base", 2.14)]["same"]
     assert f"| {packing} (phi = 0.8: {base}) |" in text
     seeds = re.findall(r"^\| (2\.14|3\.7) \|.*\| ([0-9.]+) \|$", step, flags=re.M)
     assert f"it is {dict(seeds)['2.14']} at\nH = 1.5 and {dict(seeds)['3.7']} at H = 4.0" in text
+
+
+def test_the_readme_quotes_the_free_ends_fits_from_fits_md():
+    """The free fits with and without the free ends' s that the README quotes are fits.md's."""
+    fits = (ROOT / "validation" / "convergence" / "fits.md").read_text()
+    text = " ".join(readme().split())
+
+    def fit(n, setting):
+        row = re.search(rf"^\| {n} \| {re.escape(setting)} \| \d+ \| [0-9.]+ \+- [0-9.]+ \| ([0-9.]+) \+- ([0-9.]+) \| "
+                        rf"(-?[0-9.]+) \+- ([0-9.]+) \|$", fits, flags=re.M)
+        return row.groups()
+
+    (s20, _, i20, _), (t20, te20, j20, je20) = fit(20, "base"), fit(20, "twist_hold=grips_no_s")
+    (s40, _, i40, _), (t40, te40, j40, je40) = fit(40, "base"), fit(40, "twist_hold=grips_no_s")
+    assert (f"the free fits go from {s20} H + {i20} to {t20} H + {j20} (+- {te20} and {je20}) at N = 20 and from "
+            f"{s40} H + {i40} to {t40} H + {j40} (+- {te40} and {je40}) at N = 40") in text
 
 
 def test_the_readme_quotes_the_preset_fits_and_step():
