@@ -33,7 +33,9 @@ FIG2C = HERE.parent / "fig2c" / "runs" / "points"
 BASE = {20: ["n_fibres=20_friction=0.5_twist_turns=2.14_05143e09", "n_fibres=20_friction=0.5_twist_turns=3.02_c0a3837b",
              "n_fibres=20_friction=0.5_twist_turns=3.7_89eda12d", "n_fibres=20_friction=0.5_twist_turns=4.27_da431b88"],
         40: ["n_fibres=40_friction=0.5_twist_turns=2.14_fb28d72b", "n_fibres=40_friction=0.5_twist_turns=3.02_022ec517",
-             "n_fibres=40_friction=0.5_twist_turns=3.7_563e612a", "n_fibres=40_friction=0.5_twist_turns=4.27_c81a2a78"]}
+             "n_fibres=40_friction=0.5_twist_turns=3.7_563e612a", "n_fibres=40_friction=0.5_twist_turns=4.27_c81a2a78"],
+        # N = 100: the one twist its second seed ran at (sweep_seeds_n100.toml), the probe at 0.02 as above
+        100: ["n_fibres=100_friction=0.5_twist_turns=2.14_5c66ee93"]}
 ZERO_TWIST = {20: "n_fibres=20_friction=0.5_twist_turns=0_7f2bd4af", 40: "n_fibres=40_friction=0.5_twist_turns=0_01643590"}
 
 
@@ -41,7 +43,7 @@ def setting_of(name: str) -> str:
     """The one changed value of a convergence point, from its folder name: 'seed=2', ..."""
     parts = name.split("_")[:-1]  # drop the hash
     text = "_".join(parts)
-    for prefix in ("n_fibres=20_", "n_fibres=40_"):
+    for prefix in ("n_fibres=20_", "n_fibres=40_", "n_fibres=100_"):
         text = text.removeprefix(prefix)
     return re.split(r"(?:^|_)twist_turns=", text)[0] or "base"
 
@@ -91,7 +93,8 @@ def load_points() -> pd.DataFrame:
     rows = []
     for n, names in BASE.items():
         rows += [point_row(FIG2C / name, "base") for name in names]
-        rows += [point_row(folder, "loading_rate=0.01") for folder in sorted(FIG2C.glob(HALF_RATE[n]))]
+        if n in HALF_RATE:
+            rows += [point_row(folder, "loading_rate=0.01") for folder in sorted(FIG2C.glob(HALF_RATE[n]))]
     rows += [point_row(FIG2C / name, setting) for name, setting in FIG2C_CHANGES.items()]
     for folder in sorted((HERE / "runs" / "points").glob("*")):
         rows.append(point_row(folder, SWEEP_SETTINGS.get(folder.name) or setting_of(folder.name)))
@@ -276,6 +279,16 @@ def write_step(df: pd.DataFrame) -> None:
             (a, b) = per_n[20], per_n[40]
             out.write(f"| {turns} | {a['H'].mean():.2f} | {a['ln'].mean():.3f} +- {a['ln'].std():.3f} | {b['H'].mean():.2f} | "
                       f"{b['ln'].mean():.3f} +- {b['ln'].std():.3f} | {b['ln'].mean() / a['ln'].mean():.2f} |\n")
+        out.write("\nN = 100 over its seeds (fig2c's seed 1 and sweep_seeds_n100.toml's seed 2; the same probe), against "
+                  "the mean of N = 40's and N = 20's three seeds at the same twist:\n\n"
+                  "| turns | seeds | ln of each | H, N = 100 | ln, N = 100 | ln, N = 40 | ln, N = 20 | N = 100 / N = 40 "
+                  "| N = 100 / N = 20 |\n" + "|---" * 9 + "|\n")
+        for turns, g in seeds[seeds["N"] == 100].groupby("turns"):
+            g = g.sort_values("seed")
+            mean = {n: seeds[(seeds["N"] == n) & (seeds["turns"] == turns)]["ln"].mean() for n in (20, 40)}
+            out.write(f"| {turns} | {len(g)} | {', '.join(f'{x:.3f}' for x in g['ln'])} | {g['H'].mean():.2f} | "
+                      f"{fmt(g['ln'].mean(), g['ln'].std() if len(g) > 1 else None)} | {mean[40]:.3f} | {mean[20]:.3f} | "
+                      f"{g['ln'].mean() / mean[40]:.2f} | {g['ln'].mean() / mean[20]:.2f} |\n")
 
 
 def write_prestrain(df: pd.DataFrame) -> None:
