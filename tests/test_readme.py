@@ -177,7 +177,10 @@ def test_the_readme_step_table_is_step_md():
     assert f"| prestrain | 1e-4, with holds of 40 L/c | {equal('prestrain=0.0001_loading_schedule=holds_hold_time=40')} |" in text
     packing, base = rows[("packing_fraction=0.9", 2.14)]["same"], rows[("base", 2.14)]["same"]
     assert f"| {packing} (phi = 0.8: {base}) |" in text
-    seeds = re.findall(r"^\| (2\.14|3\.7) \|.*\| ([0-9.]+) \|$", step, flags=re.M)
+    # the three-seed table's rows: turns | H | ln +- sd | H | ln +- sd | ratio
+    seeds = re.findall(r"^\| (2\.14|3\.7) \| [0-9.]+ \| [0-9.]+ \+- [0-9.]+ \| [0-9.]+ \| [0-9.]+ \+- [0-9.]+ \| ([0-9.]+) \|$",
+                       step, flags=re.M)
+    assert len(seeds) == 2
     assert f"it is {dict(seeds)['2.14']} at\nH = 1.5 and {dict(seeds)['3.7']} at H = 4.0" in text
 
 
