@@ -181,6 +181,10 @@ def test_the_readme_step_table_is_step_md():
     seeds = re.findall(r"^\| (2\.14|3\.7) \| [0-9.]+ \| [0-9.]+ \+- [0-9.]+ \| [0-9.]+ \| [0-9.]+ \+- [0-9.]+ \| ([0-9.]+) \|$",
                        step, flags=re.M)
     assert len(seeds) == 2
+    n100 = re.search(r"^\| 2\.14 \| 2 \| ([0-9.]+), ([0-9.]+) \| ([0-9.]+) \| .* \| ([0-9.]+) \| ([0-9.]+) \|$", step, flags=re.M)
+    one, two, h, over40, over20 = n100.groups()
+    assert (f"N = 100's two seeds at 2.14 turns give {one} and {two} (H = {h}; the same probe), {over40} times N = 40's "
+            f"three-seed mean and {over20} times N = 20's") in " ".join(text.split())
     assert f"it is {dict(seeds)['2.14']} at\nH = 1.5 and {dict(seeds)['3.7']} at H = 4.0" in text
 
 
