@@ -202,6 +202,12 @@ def test_the_readme_quotes_the_free_ends_fits_from_fits_md():
     (s40, _, i40, _), (t40, te40, j40, je40) = fit(40, "base"), fit(40, "twist_hold=grips_no_s")
     assert (f"the free fits go from {s20} H + {i20} to {t20} H + {j20} (+- {te20} and {je20}) at N = 20 and from "
             f"{s40} H + {i40} to {t40} H + {j40} (+- {te40} and {je40}) at N = 40") in text
+    preset = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.000333333"
+    (ps, _, pi, _), (ns, nse, ni, nie) = fit(20, preset), fit(20, f"{preset}_twist_hold=grips_no_s")
+    signed = f"- {ni[1:]}" if ni.startswith("-") else f"+ {ni}"
+    assert f"gives ln = {ns} H {signed} (+- {nse} and {nie}) against the grips' {ps} H + {pi}" in text
+    assert abs(float(ns) / 0.85 - 1) <= 0.15  # as the README says
+    assert f"the intercept {abs(float(ni)) / float(nie):.1f} of its error" in text
 
 
 def test_the_readme_quotes_the_preset_fits_and_step():
