@@ -10,6 +10,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -203,11 +204,19 @@ def test_the_readme_quotes_the_free_ends_fits_from_fits_md():
     assert (f"the free fits go from {s20} H + {i20} to {t20} H + {j20} (+- {te20} and {je20}) at N = 20 and from "
             f"{s40} H + {i40} to {t40} H + {j40} (+- {te40} and {je40}) at N = 40") in text
     preset = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.000333333"
-    (ps, _, pi, _), (ns, nse, ni, nie) = fit(20, preset), fit(20, f"{preset}_twist_hold=grips_no_s")
+    ns, nse, ni, nie = fit(20, f"{preset}_twist_hold=grips_no_s")
+    # the grips' fit over the same H range: preset.md's N = 20, mu_m = 0.5 points from H = 1.15
+    rows = re.findall(r"^\| 20 \| 0\.5 \| [0-9.]+ \| ([0-9.]+) \| ([0-9.]+) \| \[", (
+        ROOT / "validation" / "convergence" / "preset.md").read_text(), flags=re.M)
+    h, ln = np.array([[float(a), float(b)] for a, b in rows if float(a) >= 1.15]).T
+    assert len(h) == 5
+    slope, intercept = np.polyfit(h, ln, 1)
+    ps, pi = f"{slope:.3f}", f"{intercept:.3f}"
+    assert f"(0.913 H + 0.562)" in text and (ps, pi) == ("0.913", "0.562")
     signed = f"- {ni[1:]}" if ni.startswith("-") else f"+ {ni}"
     assert f"gives ln = {ns} H {signed} (+- {nse} and {nie}) against the grips' {ps} H + {pi}" in text
-    assert abs(float(ns) / 0.85 - 1) <= 0.15  # as the README says
-    assert f"the intercept {abs(float(ni)) / float(nie):.1f} of its error" in text
+    assert abs(float(ni)) <= 0.15 and "the intercept within 0.15 of zero" in text
+    assert f"the slope {100 * (1 - float(ns) / 0.85):.0f} % below 0.85" in text
 
 
 def test_the_readme_quotes_the_preset_fits_and_step():
