@@ -212,7 +212,7 @@ def test_the_readme_quotes_the_free_ends_fits_from_fits_md():
     assert len(h) == 5
     slope, intercept = np.polyfit(h, ln, 1)
     ps, pi = f"{slope:.3f}", f"{intercept:.3f}"
-    assert f"(0.913 H + 0.562)" in text and (ps, pi) == ("0.913", "0.562")
+    assert f"the line through the other five ({ps} H + {pi})" in text
     signed = f"- {ni[1:]}" if ni.startswith("-") else f"+ {ni}"
     assert f"gives ln = {ns} H {signed} (+- {nse} and {nie}) against the grips' {ps} H + {pi}" in text
     assert abs(float(ni)) <= 0.15 and "the intercept within 0.15 of zero" in text

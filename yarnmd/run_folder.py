@@ -20,9 +20,10 @@ import hashlib
 import json
 import os
 import shutil
+import tomllib
 from pathlib import Path
 
-from .build import RUN_LOCK
+from .build import CONFIG_FILE, RUN_LOCK
 from .errors import YarnmdError, os_error_text
 from .files import atomic_write_json
 
@@ -199,9 +200,7 @@ PREPARATION_FIELDS = {
 def preparation_difference(source: Path, folder: Path) -> str | None:
     """The first field of PREPARATION_FIELDS whose value differs between the two folders'
     config.toml, as 'section.key: source value against folder value'; None when they agree."""
-    import tomllib
-
-    configs = [tomllib.loads((f / "config.toml").read_text()) for f in (source, folder)]
+    configs = [tomllib.loads((f / CONFIG_FILE).read_text()) for f in (source, folder)]
     for section, keys in PREPARATION_FIELDS.items():
         a, b = (c.get(section, {}) for c in configs)
         for key in keys or sorted(set(a) | set(b)):

@@ -145,12 +145,13 @@ class TensionShear(TwistHold):
                           f"/(sqrt((x-v_yarn_xc)^2+(y-v_yarn_yc)^2)+1e-12)")
 
 
-def grip_pulled_ends(sim) -> None:
-    """Hold the pulled ends (brush A's bottom ends, brush B's top ends) in x and y, free along z."""
-    sim.engine.command("""
-        group pulled_ends union bottom_A top_B
-        velocity pulled_ends set 0 0 NULL units box
-        fix grip_xy pulled_ends setforce 0 0 NULL
+def grip_ends(sim, name: str = "pulled_ends", groups: str = "bottom_A top_B") -> None:
+    """Hold the ends of ``groups`` (by default the pulled ends: brush A's bottom ends, brush B's
+    top ends) in x and y, free along z, as the group ``name``."""
+    sim.engine.command(f"""
+        group {name} union {groups}
+        velocity {name} set 0 0 NULL units box
+        fix grip_xy {name} setforce 0 0 NULL
     """)
 
 
@@ -161,7 +162,7 @@ class Grips(TwistHold):
 
     def apply(self, sim):
         free_end_shear(sim)
-        grip_pulled_ends(sim)
+        grip_ends(sim)
 
 
 class GripsNoShear(TwistHold):
@@ -171,7 +172,7 @@ class GripsNoShear(TwistHold):
     name = "grips_no_s"
 
     def apply(self, sim):
-        grip_pulled_ends(sim)
+        grip_ends(sim)
 
 
 class GripsAll(TwistHold):
@@ -182,11 +183,7 @@ class GripsAll(TwistHold):
     name = "grips_all"
 
     def apply(self, sim):
-        sim.engine.command("""
-            group every_end union bottom_ends top_ends
-            velocity every_end set 0 0 NULL units box
-            fix grip_xy every_end setforce 0 0 NULL
-        """)
+        grip_ends(sim, "every_end", "bottom_ends top_ends")
 
 
 class Azimuth(TwistHold):
