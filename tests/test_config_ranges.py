@@ -167,6 +167,10 @@ def test_in_range_values_whose_run_is_absurd_are_refused_by_the_estimate_before_
      "must be >= 10 protocol.prestrain material.young_modulus = 1e+07 Pa: softer beads sink"),
     (["protocol.twist_ramp_time=21"], "protocol.twist_ramp_time", "must be <= protocol.twist_time = 20 L/c"),
     (["protocol.probe_max_strain=1e-3"], "protocol.probe_max_strain", "must exceed protocol.prestrain = 0.001"),
+    (["protocol.free_end_tension=2", "protocol.twist_hold=shear"], "protocol.free_end_tension",
+     "must be 1 unless protocol.separation = 'force' and protocol.twist_hold is not 'shear'"),
+    (["protocol.free_end_tension=2", "protocol.separation=displacement"], "protocol.free_end_tension",
+     "must be 1 unless protocol.separation = 'force'"),
 ])
 def test_combinations_of_in_range_values_that_no_run_can_have_are_refused_naming_the_key(overrides, field, words):
     with pytest.raises(ConfigError) as err:

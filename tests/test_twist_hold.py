@@ -5,6 +5,8 @@ a static helix must flatten: the yarn untwists under load and amplifies less. Gr
 the pulled ends (held in x, y) keep the twist, and so does an s that grows with t.
 """
 
+import math
+
 import pytest
 
 from yarnmd.build import build
@@ -61,6 +63,18 @@ def test_taking_the_free_ends_s_away_lets_them_untwist_and_lowers_the_amplificat
     # ln 0.890 against the grips' 1.000
     assert _kept(holds["shear"]) < _kept(holds["grips_no_s"]) < _kept(holds["grips"]) - 0.01
     assert holds["grips_no_s"]["ln_T_M_over_T0"] < holds["grips"]["ln_T_M_over_T0"] - 0.05
+
+
+def test_doubling_the_free_ends_tension_doubles_t_M_as_a_capstan_would(tmp_path, holds):
+    # protocol.free_end_tension = 2: the free ends' t_0 and s doubled for the separation. T_M a
+    # multiple of the free ends' tension (eq. 5) moves ln(t_M / t_0) by ln 2 = 0.693; measured
+    # 1.689 against the grips' 1.000, a rise of 0.689. A T_M = A f + B with B = 0.1 T_M(1) would
+    # rise by 0.642, and an unapplied factor by 0.
+    doubled = _run(tmp_path, "doubled", "protocol.twist_turns=1", "protocol.twist_hold=grips",
+                   "protocol.free_end_tension=2")
+    assert doubled["theta"] == holds["grips"]["theta"]  # the same twisted yarn
+    rise = doubled["ln_T_M_over_T0"] - holds["grips"]["ln_T_M_over_T0"]
+    assert rise == pytest.approx(math.log(2), abs=0.03)
 
 
 def test_the_holds_start_from_the_same_twisted_yarn(holds):

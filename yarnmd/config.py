@@ -174,6 +174,11 @@ class Protocol(Section):
                              "the free ones too, held in x and y (the free ends keep t_0 and lose s); 'grips_no_s': as 'grips', "
                              "but the free ends lose s (they keep t_0 and stay free in x and y)", "",
                              _one_of("shear", "tension", "grips", "grips_no_s", "grips_all", "azimuth"))
+    free_end_tension: float = _param(1.0, "force mode: the free ends' tension during the separation, in units of "
+                                     "t_0 (brush A's top ends, brush B's bottom ends; the twist stage is unchanged): "
+                                     "their s scales with it, so their end force keeps its direction along the helix. "
+                                     "If T_M is set by the free ends' tension alone, as the paper's eq. 5 has it, "
+                                     "ln(t_M / t_0) moves by ln of this", "", _positive)
     loading_rate: float = _param(0.02, "force mode: growth rate of ln(t / t_0) per transit time L / c, "
                                  "c = sqrt(E / rho) (at 0.02 half the rate moves ln by < 5 % at the largest H of N = 20 "
                                  "and 40, by 6 to 8 % at H = 1.7; N = 100 needs 0.01: validation/fig2c)", "1 / (L/c)", _positive)
@@ -286,7 +291,8 @@ LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation
                 "protocol.twist_ramp_time": 0.0, "numerics.hooke_overlap": 0.013, "numerics.omp_threads": 1,
                 "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1,
                 "protocol.probe_sliding_factor": None, "numerics.compress_dumps": True, "protocol.hold_time": 20.0,
-                "protocol.hold_ln_tolerance": 0.05, "protocol.hold_first_ln": None}
+                "protocol.hold_ln_tolerance": 0.05, "protocol.hold_first_ln": None,
+                "protocol.free_end_tension": 1.0}
 
 SECTIONS: dict[str, type[Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

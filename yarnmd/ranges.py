@@ -142,6 +142,10 @@ RANGES: dict[str, Range] = {
     "protocol.hold_ln_tolerance": Range(1e-3, 1, "numerical: below 1e-3 in ln t the bisection is finer than the "
                                                  "holds' own rate dependence; above 1 it brackets nothing"),
     "protocol.hold_first_ln": Range(0, 10, _LN_T, low_open=True),
+    "protocol.free_end_tension": Range(1, 100, "numerical: below 1 the free ends drop under the pulled ends' t_0 at "
+                                               "once, and their elastic recoil reads as sliding (N = 4, 1 turn: t_M = "
+                                               "1.01 t_0 at 0.5); physical: free ends far above t_0 push the brushes "
+                                               "into each other before the separation loads them"),
     # numerics
     "numerics.timestep": Range(1e-16, 1, "numerical: 0 is automatic; sqrt(m / k) = l / c of the bead chain, which "
                                          "a step must stay below (checked too), is 3e-16 s at the least l and "
@@ -220,6 +224,10 @@ def check_across(cfg) -> None:
         raise ConfigError("protocol.twist_control", "clamps",
                           "needs protocol.separation = 'displacement' (the clamps become the grips) and "
                           "continuous fibres")
+    if p.free_end_tension != 1.0 and (p.separation != "force" or p.twist_hold == "shear"):
+        raise ConfigError("protocol.free_end_tension", p.free_end_tension,
+                          "must be 1 unless protocol.separation = 'force' and protocol.twist_hold is not 'shear' "
+                          "(the free ends are then the only ends that keep t_0 and s)")
     if y.staple and p.separation != "displacement":
         raise ConfigError("protocol.separation", p.separation,
                           "must be 'displacement' for a staple yarn (yarn.fibres = 'staple'): its halves are "

@@ -77,9 +77,11 @@ def twisted(sim) -> bool:
 
 def free_end_shear(sim) -> None:
     """s = t_0 r theta / L on the free ends (brush A's top ends, brush B's bottom ends), as
-    after the twist: every hold but ``shear`` keeps it there."""
+    after the twist: every hold but ``shear`` and ``grips_no_s`` keeps it there, times
+    ``protocol.free_end_tension`` (their tension's share of t_0)."""
     if twisted(sim):
-        orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{shear_coefficient(sim):.10g}")
+        k = shear_coefficient(sim) * sim.config.protocol.free_end_tension
+        orthoradial_fixes(sim, "twist", "top_A", "bottom_B", f"{k:.10g}")
 
 
 def shear_coefficient(sim) -> float:
