@@ -177,8 +177,9 @@ class Protocol(Section):
     free_end_tension: float = _param(1.0, "force mode: the free ends' tension during the separation, in units of "
                                      "t_0 (brush A's top ends, brush B's bottom ends; the twist stage is unchanged): "
                                      "their s scales with it, so their end force keeps its direction along the helix. "
-                                     "If T_M is set by the free ends' tension alone, as the paper's eq. 5 has it, "
-                                     "ln(t_M / t_0) moves by ln of this", "", _positive)
+                                     "If T_M is a multiple of the free ends' tension, as the paper's eq. 5 has it, "
+                                     "ln(t_M / t_0) moves by ln of this (result.json's T_0 stays N t_0 / 2, the "
+                                     "pulled ends' start)", "", _positive)
     loading_rate: float = _param(0.02, "force mode: growth rate of ln(t / t_0) per transit time L / c, "
                                  "c = sqrt(E / rho) (at 0.02 half the rate moves ln by < 5 % at the largest H of N = 20 "
                                  "and 40, by 6 to 8 % at H = 1.7; N = 100 needs 0.01: validation/fig2c)", "1 / (L/c)", _positive)

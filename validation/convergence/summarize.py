@@ -17,6 +17,7 @@ figure (fig_convergence.png) of ln against H for every setting.
 """
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -55,8 +56,12 @@ def point_row(folder: Path, setting: str) -> dict | None:
     r = json.loads(path.read_text())
     if r.get("status") != "done" or r.get("ln_T_M_over_T0") is None:
         return None
+    free = r["config"]["protocol"].get("free_end_tension", 1.0)
+    # ln(T_M / T_0) with T_0 the free ends' tension, as the paper's: result.json's T_0 is N t_0 / 2,
+    # the pulled ends' start, and a run with free_end_tension f != 1 holds its free ends at f t_0
     return {"setting": setting, "N": r["N"], "turns": r["config"]["protocol"]["twist_turns"],
-            "H": r["H_mu_m"], "ln": r["ln_T_M_over_T0"], "theta_turns": r["theta_turns"],
+            "H": r["H_mu_m"], "ln": r["ln_T_M_over_T0"] - math.log(free), "free_end_tension": free,
+            "ln_over_t0": r["ln_T_M_over_T0"], "theta_turns": r["theta_turns"],
             "separate_s": r["wall_time_s"]["separate"], "twist_s": r["wall_time_s"]["twist"],
             "minutes": sum(r["wall_time_s"].values()) / 60, "mu_m": r["mu_m"],
             "hold_first_ln": r["config"]["protocol"].get("hold_first_ln"),
@@ -289,6 +294,29 @@ def write_step(df: pd.DataFrame) -> None:
             out.write(f"| {turns} | {len(g)} | {', '.join(f'{x:.3f}' for x in g['ln'])} | {g['H'].mean():.2f} | "
                       f"{fmt(g['ln'].mean(), g['ln'].std() if len(g) > 1 else None)} | {mean[40]:.3f} | {mean[20]:.3f} | "
                       f"{g['ln'].mean() / mean[40]:.2f} | {g['ln'].mean() / mean[20]:.2f} |\n")
+        write_free_end_tension(out, df)
+
+
+def write_free_end_tension(out, df: pd.DataFrame) -> None:
+    """step.md's section on the free ends' t_0: each point run with the free ends' tension doubled
+    (free_end_tension = 2) against the base point of the same N and twist."""
+    doubled = df[df["setting"] == "free_end_tension=2"]
+    if doubled.empty:
+        return
+    base = df[df["setting"] == "base"].set_index(["N", "turns"])
+    out.write("\nThe free ends' tension doubled (`protocol.free_end_tension = 2`, their s with it; "
+              "sweep_free_ends.toml), against the base point of the same N and twist. If T_M is a multiple of "
+              "the free ends' tension, ln(t_M / t_0) rises by ln 2 = 0.693; with T_M = A f + B, B / T_M(1) = "
+              "2 - exp(rise). Above, this setting's ln is over the free ends' tension, ln(t_M / 2 t_0).\n\n"
+              "| N | turns | H | ln(t_M / t_0), base | ln(t_M / t_0), doubled | rise | rise - ln 2 | B / T_M(1) |\n"
+              + "|---" * 8 + "|\n")
+    for r in doubled.sort_values(["N", "turns"]).itertuples():
+        if (r.N, r.turns) not in base.index:
+            continue
+        b = base.loc[(r.N, r.turns)]
+        rise = r.ln_over_t0 - b["ln"]
+        out.write(f"| {r.N} | {r.turns} | {r.H:.2f} | {b['ln']:.3f} | {r.ln_over_t0:.3f} | {rise:.3f} | "
+                  f"{rise - math.log(2):+.3f} | {2 - math.exp(rise):+.2f} |\n")
 
 
 def write_prestrain(df: pd.DataFrame) -> None:
