@@ -212,7 +212,6 @@ def test_the_readme_quotes_the_free_ends_fits_from_fits_md():
     assert len(h) == 5
     slope, intercept = np.polyfit(h, ln, 1)
     ps, pi = f"{slope:.3f}", f"{intercept:.3f}"
-    assert f"the line through the other five ({ps} H + {pi})" in text
     signed = f"- {ni[1:]}" if ni.startswith("-") else f"+ {ni}"
     assert f"gives ln = {ns} H {signed} (+- {nse} and {nie}) against the grips' {ps} H + {pi}" in text
     assert abs(float(ni)) <= 0.15 and "the intercept within 0.15 of zero" in text
@@ -231,6 +230,11 @@ def test_the_readme_quotes_the_preset_fits_and_step():
     assert (f"N = 20 gives ln = {slope} H + {intercept} (+- {slope_se} and {intercept_se}) over H = {h_min} to "
             f"{h_max} ({points} points; through the origin alpha = {alpha} +- {alpha_se})") in text
     assert f"slope within 15 % of 0.85: {slope_ok}; intercept within 0.15 of zero: {intercept_ok}" in text
+    slopes = re.findall(r"^\| 20 \| 0\.5 \| ([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) \|$", preset, flags=re.M)
+    s = [x[2] for x in slopes]
+    assert len(s) == 6 and (f"the slope between successive points (`preset.md`) is {s[0]} up to H = {slopes[0][1]} and "
+                            f"{s[1]} from H = {slopes[1][0]} to {slopes[1][1]}, then {s[2]}, {s[3]} and {s[4]} up to "
+                            f"H = {slopes[4][1]} and {s[5]} up to {slopes[5][1]}") in text
     fit40 = re.search(r"^\| 40 \| 0\.5 \| (\d+) \| ([0-9.]+)-([0-9.]+) \| ([0-9.]+) \+- ([0-9.]+) \| ([0-9.]+) \+- ([0-9.]+) \| "
                       r"(-?[0-9.]+) \+- ([0-9.]+) \| (yes|no) \| (yes|no) \|$", preset, flags=re.M)
     points, h_min, h_max, alpha, alpha_se, slope, slope_se, intercept, intercept_se, slope_ok, intercept_ok = fit40.groups()

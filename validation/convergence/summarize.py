@@ -89,7 +89,8 @@ D4_HOLDS = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.
 SWEEP_SETTINGS = ({p.name: PRESET for p in load_sweep(HERE / "sweep_fig2c_preset.toml").points()}
                   | {p.name: f"{PRESET}_seed={p.config.yarn.seed}"
                      for p in load_sweep(HERE / "sweep_fig2c_preset_seeds.toml").points()}
-                  | {p.name: f"{PRESET}_twist_hold=grips_no_s"
+                  | {p.name: (f"{PRESET}_twist_hold=grips_no_s" if p.config.protocol.twist_hold == "grips_no_s"
+                             else f"{PRESET}_free_end_tension={p.config.protocol.free_end_tension:g}")
                      for p in load_sweep(HERE / "sweep_free_ends_preset.toml").points()}
                   | {p.name: D4_HOLDS for p in load_sweep(HERE / "sweep_preset.toml").points()})
 
@@ -299,24 +300,29 @@ def write_step(df: pd.DataFrame) -> None:
 
 def write_free_end_tension(out, df: pd.DataFrame) -> None:
     """step.md's section on the free ends' t_0: each point run with the free ends' tension doubled
-    (free_end_tension = 2) against the base point of the same N and twist."""
-    doubled = df[df["setting"] == "free_end_tension=2"]
-    if doubled.empty:
-        return
-    base = df[df["setting"] == "base"].set_index(["N", "turns"])
+    (free_end_tension = 2), on the probe and under the preset, against the point of the same N and
+    twist without the change."""
     out.write("\nThe free ends' tension doubled (`protocol.free_end_tension = 2`, their s with it; "
-              "sweep_free_ends.toml), against the base point of the same N and twist. If T_M is a multiple of "
-              "the free ends' tension, ln(t_M / t_0) rises by ln 2 = 0.693; with T_M = A f + B, B / T_M(1) = "
-              "2 - exp(rise). Above, this setting's ln is over the free ends' tension, ln(t_M / 2 t_0).\n\n"
-              "| N | turns | H | ln(t_M / t_0), base | ln(t_M / t_0), doubled | rise | rise - ln 2 | B / T_M(1) |\n"
-              + "|---" * 8 + "|\n")
-    for r in doubled.sort_values(["N", "turns"]).itertuples():
-        if (r.N, r.turns) not in base.index:
-            continue
-        b = base.loc[(r.N, r.turns)]
-        rise = r.ln_over_t0 - b["ln"]
-        out.write(f"| {r.N} | {r.turns} | {r.H:.2f} | {b['ln']:.3f} | {r.ln_over_t0:.3f} | {rise:.3f} | "
-                  f"{rise - math.log(2):+.3f} | {2 - math.exp(rise):+.2f} |\n")
+              "sweep_free_ends.toml and sweep_free_ends_preset.toml), against the point of the same numerics, N "
+              "and twist without it. If T_M is a multiple of the free ends' tension, ln(t_M / t_0) rises by "
+              "ln 2 = 0.693; with T_M = A f + B, B / T_M(1) = 2 - exp(rise). In the tables above, this setting's ln is "
+              "over the free ends' tension, ln(t_M / 2 t_0). Strain: the pulled fibres' at t_M without the change, "
+              "prestrain t_M / t_0.\n\n"
+              "| numerics | N | turns | H | ln(t_M / t_0), f = 1 | ln(t_M / t_0), f = 2 | rise | rise - ln 2 | "
+              "B / T_M(1) | strain at t_M, f = 1 |\n" + "|---" * 10 + "|\n")
+    for label, setting, prestrain in (("probe, d/2, 1e-3", "base", 1e-3), ("preset", PRESET, 1e-4)):
+        doubled = df[df["setting"] == f"{setting}_free_end_tension=2".removeprefix("base_")]
+        single = df[df["setting"] == setting]
+        if single.duplicated(["N", "turns"]).any():
+            raise SystemExit(f"summarize: two points of {setting} at one N and twist")
+        single = single.set_index(["N", "turns"])
+        for r in doubled.sort_values(["N", "turns"]).itertuples():
+            if (r.N, r.turns) not in single.index:
+                continue
+            b = single.loc[(r.N, r.turns)]
+            rise = r.ln_over_t0 - b["ln"]
+            out.write(f"| {label} | {r.N} | {r.turns} | {r.H:.2f} | {b['ln']:.3f} | {r.ln_over_t0:.3f} | {rise:.3f} | "
+                      f"{rise - math.log(2):+.3f} | {2 - math.exp(rise):+.2f} | {prestrain * math.exp(b['ln']):.1%} |\n")
 
 
 def write_prestrain(df: pd.DataFrame) -> None:
@@ -412,6 +418,12 @@ def write_preset(df: pd.DataFrame) -> None:
         lines.append(f"| {f['N']} | {f['mu_m']:g} | {f['points']} | {f['H_min']:.2f}-{f['H_max']:.2f} | "
                      f"{fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
                      f"{fmt(f['intercept'], f['intercept_se'])} | {verdict(f['slope_ok'])} | {verdict(f['intercept_ok'])} |")
+    lines += ["", "Slopes between successive points of each series, (ln_2 - ln_1) / (H_2 - H_1):", "",
+              "| N | mu_m | H_1 | H_2 | slope |", "|---" * 5 + "|"]
+    for (n, mu), g in sub.groupby(["N", "mu_m"]):
+        h, ln = g["H"].to_numpy(), g["ln"].to_numpy()
+        for i in range(len(h) - 1):
+            lines.append(f"| {n} | {mu:g} | {h[i]:.2f} | {h[i + 1]:.2f} | {(ln[i + 1] - ln[i]) / (h[i + 1] - h[i]):.2f} |")
     lines += ["", f"N = 40 against N = 20 at equal H (N = 20's points interpolated linearly in H; - outside their "
               f"range), and the done-when's within {STEP_TOLERANCE:.0%}:", "",
               "| mu_m | turns | H, N = 40 | ln, N = 40 | N = 20 at that H | ratio | within 10 % | H, N = 20, same twist "
