@@ -5,6 +5,8 @@ checked on inputs whose answer is known.
 """
 
 import importlib.util
+import io
+import json
 from pathlib import Path
 
 import numpy as np
@@ -108,3 +110,36 @@ def test_the_preset_seeds_give_each_seeds_ln_and_the_ratio_of_means(summarize):
     se_low, se_high = 0.1 / np.sqrt(3), np.sqrt(0.02) / np.sqrt(2)
     assert high["ratio_se"] == pytest.approx(3.4 / 3.0 * np.hypot(se_high / 3.4, se_low / 3.0))
     assert np.isnan(low["ratio"]) and np.isnan(by[40, 1.0]["ratio"])
+
+
+def test_the_free_ends_tension_table_reads_a_capstan_as_no_b_and_finds_a_known_b(summarize):
+    """step.md's free ends' tension section: a T_M proportional to the free ends' tension (T(2) =
+    2 T(1)) rises by ln 2 and gives B = 0; T = A f + B with B = 0.25 T(1) gives T(2) = 1.75 T(1),
+    a rise of ln 1.75 and B / T_M(1) = +0.25. A point without its f = 1 partner gives no row."""
+    rows = [("base", 20, 3.02, 3.0, 3.0), ("free_end_tension=2", 20, 3.02, 3.0, 3.0 + np.log(2)),
+            ("base", 40, 3.02, 3.0, 4.0), ("free_end_tension=2", 40, 3.02, 3.0, 4.0 + np.log(1.75)),
+            ("free_end_tension=2", 40, 3.7, 4.0, 5.0)]
+    df = pd.DataFrame([{"setting": s, "N": n, "turns": t, "H": h, "ln_over_t0": ln,
+                        "ln": ln - (np.log(2) if s != "base" else 0.0)} for s, n, t, h, ln in rows])
+    out = io.StringIO()
+    summarize.write_free_end_tension(out, df)
+    table = [line.split(" | ") for line in out.getvalue().splitlines() if line.startswith("| probe")]
+    assert [(r[1], r[2]) for r in table] == [("20", "3.02"), ("40", "3.02")]
+    assert table[0][6:9] == ["0.693", "+0.000", "+0.00"]
+    assert table[1][6] == f"{np.log(1.75):.3f}" and table[1][8] == "+0.25"
+
+
+def test_a_point_with_its_free_ends_at_twice_t0_is_read_over_their_tension(summarize, tmp_path):
+    """ln in the convergence tables is over the free ends' tension, the paper's T_0: result.json's
+    ln(T_M / T_0) less ln(free_end_tension); a point at the default keeps its ln."""
+    result = {"status": "done", "N": 20, "H_mu_m": 2.8, "ln_T_M_over_T0": 3.85, "theta_turns": 3.1, "mu_m": 0.5,
+              "wall_time_s": {"stretch": 1, "twist": 30, "separate": 90},
+              "stages": {"separate": {}},
+              "config": {"protocol": {"twist_turns": 3.02, "free_end_tension": 2.0},
+                         "yarn": {"bead_spacing": 5e-4, "fibre_diameter": 1e-3, "seed": 1}}}
+    (tmp_path / "result.json").write_text(json.dumps(result))
+    row = summarize.point_row(tmp_path, "free_end_tension=2")
+    assert row["ln"] == pytest.approx(3.85 - np.log(2)) and row["ln_over_t0"] == 3.85
+    del result["config"]["protocol"]["free_end_tension"]
+    (tmp_path / "result.json").write_text(json.dumps(result))
+    assert summarize.point_row(tmp_path, "base")["ln"] == 3.85
