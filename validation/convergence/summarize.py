@@ -90,7 +90,8 @@ SWEEP_SETTINGS = ({p.name: PRESET for p in load_sweep(HERE / "sweep_fig2c_preset
                   | {p.name: f"{PRESET}_seed={p.config.yarn.seed}"
                      for p in load_sweep(HERE / "sweep_fig2c_preset_seeds.toml").points()}
                   | {p.name: (f"{PRESET}_twist_hold=grips_no_s" if p.config.protocol.twist_hold == "grips_no_s"
-                             else f"{PRESET}_free_end_tension={p.config.protocol.free_end_tension:g}")
+                             else PRESET + (f"_seed={p.config.yarn.seed}" if p.config.yarn.seed != 1 else "")
+                             + f"_free_end_tension={p.config.protocol.free_end_tension:g}")
                      for p in load_sweep(HERE / "sweep_free_ends_preset.toml").points()}
                   | {p.name: D4_HOLDS for p in load_sweep(HERE / "sweep_preset.toml").points()})
 
@@ -310,19 +311,20 @@ def write_free_end_tension(out, df: pd.DataFrame) -> None:
               "prestrain t_M / t_0.\n\n"
               "| numerics | N | turns | H | ln(t_M / t_0), f = 1 | ln(t_M / t_0), f = 2 | rise | rise - ln 2 | "
               "B / T_M(1) | strain at t_M, f = 1 |\n" + "|---" * 10 + "|\n")
-    for label, setting, prestrain in (("probe, d/2, 1e-3", "base", 1e-3), ("preset", PRESET, 1e-4)):
-        doubled = df[df["setting"] == f"{setting}_free_end_tension=2".removeprefix("base_")]
-        single = df[df["setting"] == setting]
-        if single.duplicated(["N", "turns"]).any():
-            raise SystemExit(f"summarize: two points of {setting} at one N and twist")
-        single = single.set_index(["N", "turns"])
-        for r in doubled.sort_values(["N", "turns"]).itertuples():
-            if (r.N, r.turns) not in single.index:
-                continue
-            b = single.loc[(r.N, r.turns)]
-            rise = r.ln_over_t0 - b["ln"]
-            out.write(f"| {label} | {r.N} | {r.turns} | {r.H:.2f} | {b['ln']:.3f} | {r.ln_over_t0:.3f} | {rise:.3f} | "
-                      f"{rise - math.log(2):+.3f} | {2 - math.exp(rise):+.2f} | {prestrain * math.exp(b['ln']):.1%} |\n")
+    doubled = df[df["setting"].str.endswith("free_end_tension=2")]
+    for r in doubled.sort_values(["setting", "N", "turns"]).itertuples():
+        setting = r.setting.removesuffix("free_end_tension=2").removesuffix("_") or "base"  # the same point at f = 1
+        single = df[(df["setting"] == setting) & (df["N"] == r.N) & (df["turns"] == r.turns)]
+        if len(single) > 1:
+            raise SystemExit(f"summarize: two points of {setting} at N = {r.N}, {r.turns} turns")
+        if single.empty:
+            continue
+        b = single.iloc[0]
+        label = "probe, d/2, 1e-3" if setting == "base" else "preset" + setting.removeprefix(PRESET).replace("_", ", ")
+        prestrain = 1e-3 if setting == "base" else 1e-4
+        rise = r.ln_over_t0 - b["ln"]
+        out.write(f"| {label} | {r.N} | {r.turns} | {r.H:.2f} | {b['ln']:.3f} | {r.ln_over_t0:.3f} | {rise:.3f} | "
+                  f"{rise - math.log(2):+.3f} | {2 - math.exp(rise):+.2f} | {prestrain * math.exp(b['ln']):.1%} |\n")
 
 
 def write_prestrain(df: pd.DataFrame) -> None:
