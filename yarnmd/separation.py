@@ -86,7 +86,8 @@ class ForceSeparation(Stage):
 
     def apply_fixes(self, sim):
         """Friction mu_m, t_0 on every end (free_end_tension t_0 on the free ends), t - t_0 (the
-        schedule's) on the pulled ends, the twist hold and the optional drag; issued again on an engine restarted from a snapshot."""
+        schedule's) on the pulled ends, the twist hold and the optional drag; issued again on an
+        engine restarted from a snapshot."""
         set_friction(sim, sim.config.material.friction)
         tension_fixes(sim)
         free_extra = (sim.config.protocol.free_end_tension - 1.0) * sim.beads.stretching_tension
