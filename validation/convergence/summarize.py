@@ -163,6 +163,8 @@ def main() -> None:
     write_rates(df)
     write_prestrain(df)
     write_step(df)
+    with open(HERE / "free_ends.md", "w") as out:
+        write_free_end_tension(out, df)
     write_holds(every)
     converged = write_converged(df)
     df.drop(columns="holds").to_csv(HERE / "points.csv", index=False, float_format="%.6g")  # holds.md has the holds
@@ -296,18 +298,17 @@ def write_step(df: pd.DataFrame) -> None:
             out.write(f"| {turns} | {len(g)} | {', '.join(f'{x:.3f}' for x in g['ln'])} | {g['H'].mean():.2f} | "
                       f"{fmt(g['ln'].mean(), g['ln'].std() if len(g) > 1 else None)} | {mean[40]:.3f} | {mean[20]:.3f} | "
                       f"{g['ln'].mean() / mean[40]:.2f} | {g['ln'].mean() / mean[20]:.2f} |\n")
-        write_free_end_tension(out, df)
 
 
 def write_free_end_tension(out, df: pd.DataFrame) -> None:
-    """step.md's section on the free ends' t_0: each point run with the free ends' tension doubled
+    """free_ends.md: the free ends' t_0, each point run with the free ends' tension doubled
     (free_end_tension = 2), on the probe and under the preset, against the point of the same N and
     twist without the change."""
-    out.write("\nThe free ends' tension doubled (`protocol.free_end_tension = 2`, their s with it; "
+    out.write("The free ends' tension doubled (`protocol.free_end_tension = 2`, their s with it; "
               "sweep_free_ends.toml and sweep_free_ends_preset.toml), against the point of the same numerics, N "
               "and twist without it. If T_M is a multiple of the free ends' tension, ln(t_M / t_0) rises by "
-              "ln 2 = 0.693; with T_M = A f + B, B / T_M(1) = 2 - exp(rise). In the tables above, this setting's ln is "
-              "over the free ends' tension, ln(t_M / 2 t_0). Strain: the pulled fibres' at t_M without the change, "
+              "ln 2 = 0.693; with T_M = A f + B, B / T_M(1) = 2 - exp(rise). In step.md and fits.md, this setting's ln "
+              "is over the free ends' tension, ln(t_M / 2 t_0). Strain: the pulled fibres' at t_M without the change, "
               "prestrain t_M / t_0.\n\n"
               "| numerics | N | turns | H | ln(t_M / t_0), f = 1 | ln(t_M / t_0), f = 2 | rise | rise - ln 2 | "
               "B / T_M(1) | strain at t_M, f = 1 |\n" + "|---" * 10 + "|\n")
