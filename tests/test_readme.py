@@ -260,3 +260,23 @@ def test_the_readme_quotes_the_preset_fits_and_step():
     # how many of its errors the ratio lies from no step (preset.md rounds both to two decimals)
     sigmas = re.search(r"and ([0-9.]+) of its errors from no step", text)[1]
     assert float(sigmas) == pytest.approx((float(ratio[1]) - 1) / float(ratio[2]), abs=0.25)
+
+
+def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
+    """The rises of ln(t_M / t_0) with the free ends' tension doubled, and the range of B, that the
+    README quotes are validation/convergence/free_ends.md's."""
+    table = (ROOT / "validation" / "convergence" / "free_ends.md").read_text()
+    rows = re.findall(r"^\| (probe, d/2, 1e-3|preset) \| (\d+) \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.]+ \| "
+                      r"([0-9.]+) \| [+-][0-9.]+ \| ([+-][0-9.]+) \|", table, flags=re.M)
+    by = {}
+    for numerics, n, h, rise, b in rows:
+        by.setdefault((numerics, n), []).append((h, rise, b))
+    text = " ".join(readme().split())
+    n20, n40 = by[("probe, d/2, 1e-3", "20")], by[("probe, d/2, 1e-3", "40")]
+    assert (f"it rises by {', '.join(r for _, r, _ in n20[:-1])} and {n20[-1][1]} at N = 20 (H = "
+            f"{', '.join(h for h, _, _ in n20[:-1])} and {n20[-1][0]}; the probe at d/2 and 1e-3) and by "
+            f"{' and '.join(r for _, r, _ in n40)} at N = 40 (H = {' and '.join(h for h, _, _ in n40)})") in text
+    preset = by[("preset", "20")]
+    assert (f"Under the preset, at N = 20 and H = {' and '.join(h for h, _, _ in preset)}, it rises by "
+            f"{' and '.join(r for _, r, _ in preset)}") in text
+    assert f"from {n20[0][2].lstrip('+')} to {n20[-1][2].lstrip('+')} of T_M at N = 20" in text
