@@ -252,10 +252,11 @@ def test_the_readme_quotes_the_preset_fits_and_step():
         assert f"{same} at the same twist (H = {h} and {h_20})" in text
     seeds = {n: lns.split(", ") for n, lns in
              re.findall(r"^\| (20|40) \| 0\.5 \| 3\.02 \| \d \| ([0-9., ]+) \|", preset, flags=re.M)}
-    assert len(seeds["20"]) == 3 and len(seeds["40"]) == 2
+    assert len(seeds["20"]) == 3 and len(seeds["40"]) == 3
     ratio = re.search(r"^\| 40 \| 0\.5 \| 3\.02 \| \d \|.*\| ([0-9.]+) \+- ([0-9.]+) \|$", preset, flags=re.M)
     assert (f"seeds 2 and 3 give {seeds['20'][1]} and {seeds['20'][2]} at N = 20 (seed 1: {seeds['20'][0]}), and "
-            f"seed 2 gives {seeds['40'][1]} at N = 40 (seed 1: {seeds['40'][0]}), so over the seeds N = 40 lies "
+            f"seeds 2 and 3 give {seeds['40'][1]} and {seeds['40'][2]} at N = 40 (seed 1: {seeds['40'][0]}), so over "
+            f"the seeds N = 40 lies "
             f"{ratio[1]} +- {ratio[2]} times above N = 20") in text
     # how many of its errors the ratio lies from no step (preset.md rounds both to two decimals)
     sigmas = re.search(r"and ([0-9.]+) of its errors from no step", text)[1]
