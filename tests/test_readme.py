@@ -275,9 +275,9 @@ def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
     text = " ".join(readme().split())
     n20, n40 = by[("probe, d/2, 1e-3", "20")], by[("probe, d/2, 1e-3", "40")]
     assert (f"it rises by {', '.join(r for _, r, _ in n20[:-1])} and {n20[-1][1]} at N = 20 (H = "
-            f"{', '.join(h for h, _, _ in n20[:-1])} and {n20[-1][0]}; the probe at d/2 and 1e-3) and by "
+            f"{', '.join(h for h, _, _ in n20[:-1])} and {n20[-1][0]}) and by "
             f"{' and '.join(r for _, r, _ in n40)} at N = 40 (H = {' and '.join(h for h, _, _ in n40)})") in text
     preset = by[("preset", "20")]
-    assert (f"Under the preset, at N = 20 and H = {' and '.join(h for h, _, _ in preset)}, it rises by "
+    assert (f"under the preset, at N = 20 and H = {' and '.join(h for h, _, _ in preset)}, by "
             f"{' and '.join(r for _, r, _ in preset)}") in text
     assert f"from {n20[0][2].lstrip('+')} to {n20[-1][2].lstrip('+')} of T_M at N = 20" in text
