@@ -276,8 +276,15 @@ def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
     n20, n40 = by[("probe, d/2, 1e-3", "20")], by[("probe, d/2, 1e-3", "40")]
     assert (f"it rises by {', '.join(r for _, r, _ in n20[:-1])} and {n20[-1][1]} at N = 20 (H = "
             f"{', '.join(h for h, _, _ in n20[:-1])} and {n20[-1][0]}) and by "
-            f"{' and '.join(r for _, r, _ in n40)} at N = 40 (H = {' and '.join(h for h, _, _ in n40)})") in text
+            f"{', '.join(r for _, r, _ in n40[:-1])} and {n40[-1][1]} at N = 40 (H = "
+            f"{', '.join(h for h, _, _ in n40[:-1])} and {n40[-1][0]})") in text
     preset = by[("preset", "20")]
     assert (f"under the preset, at N = 20 and H = {' and '.join(h for h, _, _ in preset)}, by "
             f"{' and '.join(r for _, r, _ in preset)}") in text
     assert f"from {n20[0][2].lstrip('+')} to {n20[-1][2].lstrip('+')} of T_M at N = 20" in text
+    assert f"(N = 40: {n40[0][2].lstrip('+')} to {n40[-1][2].lstrip('+')}, more at equal H)" in text
+    step = (ROOT / "validation" / "convergence" / "step.md").read_text()
+    at = {setting: re.search(rf"^\| {setting} \| 3\.7 \| [0-9.]+ \| [0-9.]+ \| ([0-9.]+) \| .* \| ([0-9.]+) \|$",
+                             step, flags=re.M).groups() for setting in ("base", "free_end_tension=2")}
+    h = float(at["free_end_tension=2"][0])
+    assert f"{at['free_end_tension=2'][1]} at H = {h:.1f} against {at['base'][1]})" in text
