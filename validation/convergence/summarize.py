@@ -7,7 +7,8 @@ points (table.md), fits of ln(T_M/T_0) against H = mu_m theta^2 R / L (fig. 2(c)
 and R measured after the twist) through the origin and with a free intercept
 (fits.md), the change of ln from the base point of the same twist (changes.md), ln under
 each loading rate and the holds (rates.md), the probe against the holds and the spacings at
-each prestrain (prestrain.md), N = 40 against N = 20 under each setting (step.md), fig. 2(c)
+each prestrain (prestrain.md), N = 40 against N = 20 under each setting (step.md), each point
+with the free ends' tension doubled against the same point without (free_ends.md), fig. 2(c)
 under `--preset paper` against issue 23's done-when (preset.md, fig_preset.png), the holds
 that slid below where they later rested (holds.md), the
 zero-rate, smooth-fibre value of each base point (converged.md, converged.csv), and one
