@@ -119,7 +119,7 @@ def test_the_free_ends_tension_table_reads_a_capstan_as_no_b_and_finds_a_known_b
     rows = [("base", 20, 3.02, 3.0, 3.0), ("free_end_tension=2", 20, 3.02, 3.0, 3.0 + np.log(2)),
             ("base", 40, 3.02, 3.0, 4.0), ("free_end_tension=2", 40, 3.02, 3.0, 4.0 + np.log(1.75)),
             ("free_end_tension=2", 40, 3.7, 4.0, 5.0)]
-    df = pd.DataFrame([{"setting": s, "N": n, "turns": t, "H": h, "ln_over_t0": ln,
+    df = pd.DataFrame([{"setting": s, "N": n, "turns": t, "H": h, "ln_over_t0": ln, "prestrain": 1e-3,
                         "ln": ln - (np.log(2) if s != "base" else 0.0)} for s, n, t, h, ln in rows])
     out = io.StringIO()
     summarize.write_free_end_tension(out, df)
@@ -135,7 +135,7 @@ def test_a_point_with_its_free_ends_at_twice_t0_is_read_over_their_tension(summa
     result = {"status": "done", "N": 20, "H_mu_m": 2.8, "ln_T_M_over_T0": 3.85, "theta_turns": 3.1, "mu_m": 0.5,
               "wall_time_s": {"stretch": 1, "twist": 30, "separate": 90},
               "stages": {"separate": {}},
-              "config": {"protocol": {"twist_turns": 3.02, "free_end_tension": 2.0},
+              "config": {"protocol": {"twist_turns": 3.02, "free_end_tension": 2.0, "prestrain": 1e-3},
                          "yarn": {"bead_spacing": 5e-4, "fibre_diameter": 1e-3, "seed": 1}}}
     (tmp_path / "result.json").write_text(json.dumps(result))
     row = summarize.point_row(tmp_path, "free_end_tension=2")

@@ -62,6 +62,7 @@ def point_row(folder: Path, setting: str) -> dict | None:
     # the pulled ends' start, and a run with free_end_tension f != 1 holds its free ends at f t_0
     return {"setting": setting, "N": r["N"], "turns": r["config"]["protocol"]["twist_turns"],
             "H": r["H_mu_m"], "ln": r["ln_T_M_over_T0"] - math.log(free), "free_end_tension": free,
+            "prestrain": r["config"]["protocol"]["prestrain"],
             "ln_over_t0": r["ln_T_M_over_T0"], "theta_turns": r["theta_turns"],
             "separate_s": r["wall_time_s"]["separate"], "twist_s": r["wall_time_s"]["twist"],
             "minutes": sum(r["wall_time_s"].values()) / 60, "mu_m": r["mu_m"],
@@ -323,10 +324,9 @@ def write_free_end_tension(out, df: pd.DataFrame) -> None:
             continue
         b = single.iloc[0]
         label = "probe, d/2, 1e-3" if setting == "base" else "preset" + setting.removeprefix(PRESET).replace("_", ", ")
-        prestrain = 1e-3 if setting == "base" else 1e-4
         rise = r.ln_over_t0 - b["ln"]
         out.write(f"| {label} | {r.N} | {r.turns} | {r.H:.2f} | {b['ln']:.3f} | {r.ln_over_t0:.3f} | {rise:.3f} | "
-                  f"{rise - math.log(2):+.3f} | {2 - math.exp(rise):+.2f} | {prestrain * math.exp(b['ln']):.1%} |\n")
+                  f"{rise - math.log(2):+.3f} | {2 - math.exp(rise):+.2f} | {b['prestrain'] * math.exp(b['ln']):.1%} |\n")
 
 
 def write_prestrain(df: pd.DataFrame) -> None:
