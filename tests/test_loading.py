@@ -7,8 +7,10 @@ where they go back, what they bracket), not physics: the physics is in the tests
 ``lammps`` at the end, on the 4-fibre yarn.
 """
 
+import json
 import math
 import re
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -47,6 +49,7 @@ class FakeEngine:
 
 def fake_sim(*overrides):
     return SimpleNamespace(config=load_config(overrides=list(overrides)), engine=FakeEngine(), broken_bonds=lambda: 0,
+                           directory=Path("."),
                            beads=SimpleNamespace(stretching_tension=1.0, transit_time=TRANSIT,
                                                  sound_speed=LENGTH / TRANSIT),
                            geometry=SimpleNamespace(fibre_diameter=1.0, length=LENGTH, n_fibres=N_FIBRES))
@@ -60,7 +63,7 @@ class FakeStage(ForceSeparation):
 
     def __init__(self, schedule, yarn):
         super().__init__(schedule)
-        self.yarn, self.restarts, self.written = yarn, [], []
+        self.yarn, self.restarts, self.written, self.checkpoints = yarn, [], [], []
 
     def setup(self, sim):
         Stage.setup(self, sim)
@@ -72,7 +75,7 @@ class FakeStage(ForceSeparation):
         self.schedule.started(self, sim)
 
     def snapshot(self, sim, name):
-        snap = {"time": sim.engine.time, "step": sim.engine.step, "path": name,
+        snap = {"time": sim.engine.time, "step": sim.engine.step, "path": Path(name),
                 "last_slips": self.last_slips.copy(), "last_time": self.last_time,
                 "ln_t_now": self.schedule.ln_tension(sim, sim.engine.time)}
         self.written.append(snap)
@@ -80,6 +83,9 @@ class FakeStage(ForceSeparation):
 
     def remove_snapshot(self, sim, snap):
         pass
+
+    def save_checkpoint(self, sim):
+        self.checkpoints.append(json.loads(json.dumps(self.checkpoint_data(sim))))  # as a new process reads it
 
     def restart_from(self, sim, snap):
         self.restarts.append(snap)
@@ -272,6 +278,37 @@ def test_each_hold_after_one_that_slid_starts_from_the_last_rested_state():
         rested = max([0.0] + [h["ln_t"] for h in holds[:i + 1] if h["outcome"] == "rests"])
         assert snap["ln_t_now"] == pytest.approx(rested)
         assert np.all(snap["last_slips"] == 0.0)  # a yarn at rest has not slipped
+
+
+def test_each_hold_starts_with_a_checkpoint_naming_the_last_rested_state():
+    stage, _ = separate(Holds(), CapacityYarn(3.0))
+    holds = stage.schedule.results()["holds"]
+    assert len(stage.checkpoints) == len(holds) - 1  # one at the start of every hold after the first
+    for i, checkpoint in enumerate(stage.checkpoints):
+        state = checkpoint["schedule_state"]
+        rested = max([0.0] + [h["ln_t"] for h in holds[:i + 1] if h["outcome"] == "rests"])
+        assert state["holds"] == holds[:i + 1] and state["lo"] == pytest.approx(rested)
+        assert state["target"] == holds[i + 1]["ln_t"]
+    rows = [len(c["history"]) for c in stage.checkpoints]
+    assert rows == sorted(rows) and rows[-1] < len(stage.history)
+
+
+@pytest.mark.parametrize("after", [1, 4, 9])
+def test_holds_resumed_from_a_checkpoint_in_a_new_process_end_as_the_uninterrupted_holds(after):
+    whole, _ = separate(Holds(), CapacityYarn(3.0))
+    checkpoint = whole.checkpoints[after - 1]  # written at the start of hold after + 1
+    sim = fake_sim()
+    stage = FakeStage(Holds(), CapacityYarn(3.0))
+    Stage.setup(stage, sim)
+    stage.last_slips, stage.last_time, stage.fresh, stage.t_half_sliding, stage.t_M = np.zeros(N_FIBRES), 0.0, \
+        False, None, None
+    stage.schedule.begin(sim)
+    stage.resume_from(sim, checkpoint)
+    assert len(stage.history) == len(whole.checkpoints[after - 1]["history"])
+    while not stage.advance(sim):
+        pass
+    assert stage.schedule.results() == whole.schedule.results()
+    assert stage.t_M == whole.t_M and stage.history == json.loads(json.dumps(whole.history))
 
 
 def test_holds_decide_on_the_second_half_of_each_hold_so_the_bracket_does_not_move_with_the_hold_time():

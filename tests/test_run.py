@@ -3,20 +3,25 @@
 import json
 import math
 import os
+import re
+import shutil
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from yarnmd.build import build
 from yarnmd.config import load_config
+from yarnmd.engine import Engine
 from yarnmd.errors import YarnmdError
 from yarnmd.files import read_text, run_file
 from yarnmd.run_folder import RESULT_FILE, STATE_FILE, FolderLock, copy_stages
+from yarnmd.separation import CHECKPOINT_FILE
 from yarnmd.simulation import run
 
 pytestmark = pytest.mark.lammps
@@ -107,6 +112,108 @@ def test_a_twisted_run_killed_during_the_separation_resumes_after_the_twist_and_
     assert resumed["theta"] == reference["theta"]
     assert resumed["T_M_over_T0"] == pytest.approx(reference["T_M_over_T0"], rel=1e-9)
     json.loads((b.directory / RESULT_FILE).read_text())  # complete, valid JSON
+
+
+HOLDS = ["protocol.twist_turns=1", "protocol.loading_schedule=holds", "protocol.hold_time=10",
+         "numerics.contact_history=keep"]
+
+
+def test_holds_killed_mid_separation_resume_from_the_last_rest_and_end_as_the_uninterrupted_run(tmp_path):
+    """The holds write a checkpoint at the start of every hold; a run killed during a later hold
+    goes on from it, not from the twist, and ends on the uninterrupted run's holds and t_M."""
+    whole = _run(tmp_path, "whole", *HOLDS)
+    b = build(load_config(overrides=TINY + HOLDS), tmp_path / "killed")
+    proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = b.directory / CHECKPOINT_FILE
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        try:  # killed once three holds are over
+            if len(json.loads(checkpoint.read_text())["schedule_state"]["holds"]) >= 3:
+                break
+        except (OSError, ValueError):
+            pass
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = len(json.loads(checkpoint.read_text())["schedule_state"]["holds"])
+    lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
+                           text=True).stderr
+    assert f"separate: resumed after {done} holds" in lines
+    resumed = json.loads((b.directory / RESULT_FILE).read_text())
+    sep, ref = resumed["stages"]["separate"], whole["stages"]["separate"]
+    assert len(ref["holds"]) > done + 1  # it was killed with holds to go
+    # measured: the same holds, bracket and t_M to all digits, and the same steps
+    assert sep["holds"] == ref["holds"] and sep["holds_bracket_ln_t"] == ref["holds_bracket_ln_t"]
+    assert resumed["T_M_over_T0"] == whole["T_M_over_T0"] and sep["steps"] == ref["steps"]
+    history = pd.read_csv(b.directory / "history_separate.csv")
+    assert history.equals(pd.read_csv(tmp_path / "whole" / "history_separate.csv"))
+    assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
+
+
+def test_a_checkpoint_that_does_not_match_the_twist_is_not_resumed_from(tmp_path):
+    whole = _run(tmp_path, "whole", *HOLDS)
+    folder = tmp_path / "whole"
+    (folder / CHECKPOINT_FILE).write_text(json.dumps({
+        "yarnmd_checkpoint": 1, "schedule": "holds", "earlier_transits": 5.0, "earlier_steps": 10, "history": [],
+        "schedule_state": {"rested": {"file": "twist.restart"}}, "checks": {"twist.restart": "0" * 64}}))
+    state = json.loads((folder / STATE_FILE).read_text())
+    del state["stages"]["separate"]
+    state["order"].remove("separate")
+    (folder / STATE_FILE).write_text(json.dumps(state))
+    lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(folder)], capture_output=True,
+                           text=True).stderr
+    assert re.search(r"separate: not resumed from \.separate_checkpoint\.json \((.*) differ from what it "
+                     r"recorded\); starting over from the twist", lines).group(1) == "config_hash, twist.restart"
+    again = json.loads((folder / RESULT_FILE).read_text())
+    assert again["stages"]["separate"]["holds"] == whole["stages"]["separate"]["holds"]
+
+
+def _tangential_forces(engine):
+    """|f_t| of every contact (pair/local p4 of a gran pair style: the tangential force's norm), N."""
+    engine.command("compute contact_ft all pair/local p4\nrun 0 post no")
+    return np.array(engine.lmp.numpy.extract_compute("contact_ft", 2, 1))
+
+
+@pytest.mark.parametrize("history", ["keep", "reset"])
+def test_a_restart_keeps_its_contacts_tangential_forces_or_sets_them_to_zero_as_told(twisted_runs, twisted_dir,
+                                                                                      tmp_path, history):
+    """LAMMPS names the contact-history fix after the pair's instance number in the process, and
+    gives a restart's history only to a fix of the same name; Engine.read_restart renames it."""
+    folder = twisted_dir / "frozen"
+    forces = []
+    for source in ("twist.restart", "again.restart", "again.restart"):
+        engine = Engine(folder)
+        engine.command("processors 1 1 *")
+        engine.read_restart(Path(source), history)
+        engine.file(folder / "settings.lmp")
+        forces.append(_tangential_forces(engine))
+        if source == "twist.restart":
+            engine.command(f"write_restart {engine.quoted(tmp_path / 'again.restart')}")
+            shutil.copy(tmp_path / "again.restart", folder / "again.restart")
+        engine.close()
+    (folder / "again.restart").unlink()
+    # measured on the twisted 4-fibre yarn: sum |f_t| 0.79 kept, 0.09 reset (the tangential
+    # damping alone), the same read after read
+    assert forces[1] == pytest.approx(forces[0], rel=1e-9, abs=1e-15)
+    assert forces[2] == pytest.approx(forces[0], rel=1e-9, abs=1e-15)
+    kept = _tangential_forces_kept(folder)
+    if history == "keep":
+        assert forces[0] == pytest.approx(kept, rel=1e-9, abs=1e-15)
+    else:
+        assert forces[0].sum() < 0.2 * kept.sum()
+
+
+def _tangential_forces_kept(folder):
+    engine = Engine(folder)
+    engine.command("processors 1 1 *")
+    engine.read_restart(Path("twist.restart"), "keep")
+    engine.file(folder / "settings.lmp")
+    try:
+        return _tangential_forces(engine)
+    finally:
+        engine.close()
 
 
 def test_a_separation_seeded_with_copy_stages_starts_from_the_source_yarn(twisted_runs, twisted_dir, tmp_path):

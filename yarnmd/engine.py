@@ -9,10 +9,12 @@ the user sets no ``LD_LIBRARY_PATH``.
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import os
 import re
 import shutil
 import sys
+import tempfile
 from functools import cache
 from importlib import metadata
 from pathlib import Path
@@ -205,8 +207,71 @@ class Engine:
     def variable(self, name: str) -> float:
         return float(self.lmp.extract_variable(name))
 
+    def read_restart(self, path: Path, contact_history: str = "reset") -> None:
+        """``read_restart`` of ``path`` (in the run folder), its contacts' tangential history
+        kept (``contact_history`` "keep") or set to zero ("reset").
+
+        A granular pair style keeps that history in a fix named after the pair's instance
+        number in this process (NEIGH_HISTORY_HH<k>; LAMMPS's Pair::instance_total, which every
+        LAMMPS instance of a process shares), and read_restart gives the stored history only to
+        a fix of the same name. So a restart read by another LAMMPS instance than the one that
+        wrote it lost its history ("Unused restart file ... fix info" in log.lammps) unless the
+        numbers happened to agree. Here rank 0 reads a copy of the file (in the temporary
+        folder) in which that name is the one the next pair style will take ("keep"), or one no
+        fix takes ("reset").
+        """
+        path = self.directory / path
+        instance = next_pair_instance() if contact_history == "keep" else None
+        # a copy outside the run folder (which may be read-only), named alike on every rank
+        copy = Path(tempfile.gettempdir()) / f"yarnmd-{hashlib.sha256(bytes(path)).hexdigest()[:16]}-{path.name}"
+        if self.is_root:
+            copy.write_bytes(history_fix_renamed(path.read_bytes(), "_RESET" if instance is None else str(instance)))
+        try:
+            self.command(f"read_restart {self.quoted(copy)}")
+        finally:
+            if self.is_root:
+                copy.unlink(missing_ok=True)
+        ids = self.lmp.available_ids("fix")
+        if instance is not None and not any(f"NEIGH_HISTORY_{kind}_DUMMY{instance}" in ids for kind in ("HH", "GRANULAR")):
+            raise EngineError(f"stage {self.stage}: the contact history of {path.name} would be lost: its pair style "
+                              f"is not LAMMPS's pair instance {instance} (fixes: {', '.join(ids)})")
+
     def close(self) -> None:
         try:
             self.lmp.close()
         except Exception:
             pass
+
+
+#: The contact-history fix ID in a restart file (of gran/* pair styles, or of granular), as
+#: read_restart reads it: an int32 length (with the NUL) before it, a NUL after.
+_HISTORY_FIX_ID = re.compile(rb"NEIGH_HISTORY_(HH|GRANULAR)(?:\d+|_RESET)\x00")
+
+
+def history_fix_renamed(data: bytes, suffix: str) -> bytes:
+    """The restart file ``data`` with its contact-history fix IDs (the global and the per-atom
+    one) ending in ``suffix`` instead of their instance number; read_restart reads the file in
+    turn, with no offsets, so a longer or shorter ID moves nothing it needs."""
+    out, last = [], 0
+    for m in _HISTORY_FIX_ID.finditer(data):
+        start = m.start() - 4
+        if start < 0 or int.from_bytes(data[start:m.start()], sys.byteorder) != len(m.group()):
+            continue  # not a length-prefixed string
+        name = b"NEIGH_HISTORY_" + m.group(1) + suffix.encode() + b"\x00"
+        out += [data[last:start], len(name).to_bytes(4, sys.byteorder), name]
+        last = m.end()
+    out.append(data[last:])
+    return b"".join(out)
+
+
+def next_pair_instance() -> int:
+    """The instance number LAMMPS gives the next pair style made in this process: one more than
+    that of a throwaway granular pair style (every rank makes it, as every rank reads)."""
+    probe = new_lammps(["-screen", "none", "-nocite", "-log", "none"])
+    try:
+        probe.commands_string("atom_style sphere\nregion box block 0 1 0 1 0 1\ncreate_box 1 box\n"
+                              "pair_style gran/hertz/history 1 NULL 0 0 0.5 0")
+        dummy = [i for i in probe.available_ids("fix") if i.startswith("NEIGH_HISTORY_HH_DUMMY")]
+    finally:
+        probe.close()
+    return int(dummy[0][len("NEIGH_HISTORY_HH_DUMMY"):]) + 1

@@ -92,6 +92,16 @@ class LoadingSchedule:
         """What the schedule adds to the stage's results in result.json."""
         return {}
 
+    def checkpoint(self) -> dict | None:
+        """What :meth:`resume` needs to go on from here in a new process, as JSON; None (the
+        default) if a stopped separation under this schedule starts over from the twist."""
+        return None
+
+    def resume(self, stage, sim, data: dict) -> None:
+        """Go on from ``data``, a :meth:`checkpoint` of this schedule (after :meth:`begin` and
+        the stage's fixes, in place of :meth:`started`)."""
+        raise NotImplementedError
+
 
 class ConstantRate(LoadingSchedule):
     """ln(t / t_0) grows at ``loading_rate`` per L/c from t_0 until the brushes separate:
@@ -321,7 +331,10 @@ class Holds(LoadingSchedule):
     rested up to 3.72); if it rests, the holds step up from there again, by the tolerance,
     doubling. A hold that rests goes on
     from where it rested (the yarn has seen only tensions under which it rests); after one
-    that slid, the run restarts from the restart file of the last rested state. Then
+    that slid, the run restarts from the restart file of the last rested state. Each hold
+    starts by writing a checkpoint (:meth:`checkpoint`: the holds so far and that restart
+    file), so a separation stopped during a hold resumes at its start, from that file, as
+    after a slide, not from the twist. Then
     t_M = t_0 exp((lo + hi) / 2), within [t_0 e^lo, t_0 e^hi]: result.json gives the bracket
     (``holds_bracket_ln_t``) and every hold. The history's sliding_fraction is, with no
     loading (creep speed 0), the fraction of fibres slipping forward at all; the holds decide
@@ -354,8 +367,28 @@ class Holds(LoadingSchedule):
         self.rest_here(stage, sim)  # the last state that rested: t_0, as the twist left it
 
     def rest_here(self, stage, sim):
-        """The yarn rests now: keep its state (a restart file) and its broken bonds."""
-        self.rested, self.rested_broken = stage.snapshot(sim, "hold"), sim.broken_bonds()
+        """The yarn rests now: keep its state (a restart file, one per rest, so the checkpoint
+        always names a whole one) and its broken bonds."""
+        self.rested, self.rested_broken = stage.snapshot(sim, f"hold_{len(self.holds)}"), sim.broken_bonds()
+
+
+    def checkpoint(self):
+        """The holds so far, the bracket, the next target and the rested state it starts from."""
+        r = self.rested
+        return {"holds": self.holds, "lo": self.lo, "hi": self.hi, "hi_from": self.hi_from, "step_ln": self.step_ln,
+                "target": self.target, "ramp_time": self.ramp_time,
+                "rested_broken": self.rested_broken,
+                "rested": {"file": r["path"].name, "time": r["time"], "step": r["step"],
+                           "last_slips": r["last_slips"].tolist(), "last_time": r["last_time"]}}
+
+    def resume(self, stage, sim, data):
+        r = data["rested"]
+        self.holds, self.lo, self.hi, self.hi_from = data["holds"], data["lo"], data["hi"], data["hi_from"]
+        self.step_ln, self.rested_broken = data["step_ln"], data["rested_broken"]
+        self.rested = {"path": sim.directory / r["file"], "time": r["time"], "step": r["step"],
+                       "last_slips": np.array(r["last_slips"], dtype=float), "last_time": r["last_time"]}
+        self.start_hold(data["target"], data["ramp_time"])
+        stage.restart_from(sim, self.rested)
 
     def ramp_time_s(self, sim) -> float:
         return HOLD_RAMP_FRACTION * self.hold_time * sim.beads.transit_time
@@ -424,6 +457,7 @@ class Holds(LoadingSchedule):
             target = min(self.lo + self.step_ln, cap)
         else:  # bisect; once close, load hi again from the largest rest, to confirm its slide
             target = self.hi if close else 0.5 * (self.lo + self.hi)
+        earlier = self.rested
         if slid:  # back to the last state that rested
             self.start_hold(target, self.rested["time"])
             stage.restart_from(sim, self.rested)
@@ -431,6 +465,9 @@ class Holds(LoadingSchedule):
             self.rest_here(stage, sim)
             self.start_hold(target, sim.engine.time)
             self.set_tension(sim)
+        stage.save_checkpoint(sim)
+        if self.rested is not earlier:
+            stage.remove_snapshot(sim, earlier)  # the checkpoint names the new one
         return False
 
     def finish(self, stage, sim):

@@ -18,14 +18,18 @@ from __future__ import annotations
 import numpy as np
 
 from . import model
+from .files import atomic_write_json
 from .loading import LoadingSchedule, loading_schedule
 from .measure import PEAK_WINDOW_CHUNKS, peak_tension, slips_from_displacements
 from .stages import Stage, StageError, measure_yarn, set_axis, set_friction, tension_fixes, twist_fixes, twisted_staple
+from .run_folder import RunFolderError, read_json_object, sha256
 from .twist_hold import twist_hold
 
 
 #: Displacement mode: the grips reach their speed over this many transit times L/c.
 GRIP_START_TRANSITS = 2.0
+#: Where a force separation keeps what resuming it needs (schedules that checkpoint: holds).
+CHECKPOINT_FILE = ".separate_checkpoint.json"
 
 
 def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -82,7 +86,12 @@ class ForceSeparation(Stage):
         self.hold = twist_hold(p.twist_hold)
         self.schedule.begin(sim)
         self.apply_fixes(sim)
-        self.schedule.started(self, sim)
+        self.resumed = None  # what the stage resumed from, for the progress line
+        checkpoint = self.read_checkpoint(sim)
+        if checkpoint is None:
+            self.schedule.started(self, sim)
+        else:
+            self.resume_from(sim, checkpoint)
 
     def apply_fixes(self, sim):
         """Friction mu_m, t_0 on every end (free_end_tension t_0 on the free ends), t - t_0 (the
@@ -104,6 +113,75 @@ class ForceSeparation(Stage):
         self.hold.apply(sim)
         if sim.config.protocol.separation_damping > 0:
             sim.engine.command(f"fix separation_drag all viscous {sim.beads.separation_drag:.10g}")
+
+    # resuming: the checkpoint -------------------------------------------------------------
+    def checkpoint_data(self, sim) -> dict | None:
+        """The stage's part of a checkpoint (its time, steps and history so far) and the
+        schedule's; None if the schedule keeps none."""
+        state = self.schedule.checkpoint()
+        if state is None:
+            return None
+        return {"yarnmd_checkpoint": 1, "schedule": self.schedule.name,
+                "earlier_transits": self.earlier_transits, "earlier_steps": self.earlier_steps,
+                "history": self.history, "schedule_state": state}
+
+    def resume_from(self, sim, checkpoint: dict) -> None:
+        """Go on from ``checkpoint`` (:meth:`checkpoint_data`, as JSON): the stage's time, steps
+        and history, then the schedule's state, which restarts LAMMPS from its snapshot."""
+        self.earlier_transits, self.earlier_steps = checkpoint["earlier_transits"], checkpoint["earlier_steps"]
+        self.history = checkpoint["history"]
+        self.schedule.resume(self, sim, checkpoint["schedule_state"])
+
+    def save_checkpoint(self, sim) -> None:
+        """Write the checkpoint (rank 0, atomically), with the config hash and the sha256 of the
+        twist's restart file and of the snapshot it resumes from, to check them on resuming."""
+        data = self.checkpoint_data(sim)
+        if data is None or not sim.engine.is_root:
+            return
+        data["checks"] = self.checkpoint_checks(sim, data["schedule_state"]["rested"]["file"])
+        atomic_write_json(sim.directory / CHECKPOINT_FILE, data)
+
+    def checkpoint_checks(self, sim, snapshot: str) -> dict:
+        previous = sim.directory / f"{sim.state.last_done()}.restart"
+        if getattr(self, "previous_sha256", None) is None:
+            self.previous_sha256 = sha256(previous)
+        return {"config_hash": sim.state.data.get("config_hash"), previous.name: self.previous_sha256,
+                snapshot: sha256(sim.directory / snapshot)}
+
+    def read_checkpoint(self, sim) -> dict | None:
+        """The checkpoint a stopped run of this separation left, if it is whole and matches this
+        folder (its config, the twist's restart and its snapshot); else None: the separation
+        starts over from the twist, as it would without one. Sets ``self.resumed``."""
+        path = sim.directory / CHECKPOINT_FILE
+        if not path.is_file():
+            return None
+        try:
+            data = read_json_object(path)
+            state = data["schedule_state"]
+            if data.get("schedule") != self.schedule.name:
+                raise ValueError(f"it is a checkpoint of the {data.get('schedule')!r} schedule")
+            snapshot = state["rested"]["file"]
+            if not (sim.directory / snapshot).is_file():
+                raise ValueError(f"its snapshot {snapshot} is missing")
+            checks = self.checkpoint_checks(sim, snapshot)
+            differ = [name for name, value in checks.items() if data["checks"].get(name) != value]
+            if differ:
+                raise ValueError(f"{', '.join(differ)} differ from what it recorded")
+        except (RunFolderError, ValueError, KeyError, TypeError, AttributeError, OSError) as exc:
+            self.resumed = f"separate: not resumed from {CHECKPOINT_FILE} ({exc}); starting over from the twist"
+            return None
+        holds = state.get("holds", [])
+        self.resumed = (f"separate: resumed after {len(holds)} holds ({data['earlier_transits']:.4g} L/c), "
+                        f"from the rest at ln t/t0 = {state.get('lo', 0.0):.4g}")
+        return data
+
+    @staticmethod
+    def remove_checkpoint(sim) -> None:
+        """Remove the checkpoint and any snapshot left (by a run that did not resume from them)."""
+        if sim.engine.is_root:
+            (sim.directory / CHECKPOINT_FILE).unlink(missing_ok=True)
+            for left in sim.directory.glob(".separate_*.restart"):
+                left.unlink(missing_ok=True)
 
     def snapshot(self, sim, name: str) -> dict:
         """Write a restart file of the yarn now (``.separate_<name>.restart`` in the run
@@ -188,6 +266,7 @@ class ForceSeparation(Stage):
         t0 = sim.beads.stretching_tension
         tw = measure_yarn(sim)
         self.schedule.finish(self, sim)
+        self.remove_checkpoint(sim)
         return {"t0": t0, "t_M": self.t_M, "t_M_over_t0": self.t_M / t0, "T_0": sim.geometry.n_fibres * t0 / 2,
                 "T_M": sim.geometry.n_fibres * self.t_M / 2, "twist_at_t_M": tw.as_dict(),
                 "loading_schedule": self.schedule.name, **self.schedule.results(),

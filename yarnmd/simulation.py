@@ -131,7 +131,7 @@ class Simulation:
             engine.file(self.directory / INPUT_FILE)
         else:
             engine.command("processors 1 1 *")
-            engine.command(f"read_restart {engine.quoted(restart or previous + '.restart')}")
+            engine.read_restart(Path(restart or previous + ".restart"), self.config.numerics.contact_history)
             engine.file(self.directory / SETTINGS_FILE)
         engine.command("thermo_style custom step time ke pe\nthermo_modify norm no lost error")
         # bond tensions for the stage-end bond dump; computed only when dumped
@@ -174,6 +174,8 @@ class Simulation:
         self._start(self.state.last_done(), stage.name)
         dumping = start_dump(self, stage)
         stage.setup(self)
+        if getattr(stage, "resumed", None):
+            progress.say(stage.resumed)
         progress.start(stage.name, expected_transits(self.config, stage))
         last_wall, last_step = time.perf_counter(), self.engine.step
         while True:

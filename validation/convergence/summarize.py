@@ -95,7 +95,10 @@ SWEEP_SETTINGS = ({p.name: PRESET for p in load_sweep(HERE / "sweep_fig2c_preset
                              else PRESET + (f"_seed={p.config.yarn.seed}" if p.config.yarn.seed != 1 else "")
                              + f"_free_end_tension={p.config.protocol.free_end_tension:g}")
                      for p in load_sweep(HERE / "sweep_free_ends_preset.toml").points()}
-                  | {p.name: D4_HOLDS for p in load_sweep(HERE / "sweep_preset.toml").points()})
+                  | {p.name: D4_HOLDS for p in load_sweep(HERE / "sweep_preset.toml").points()}
+                  | {p.name: "contact_history=keep" for p in load_sweep(HERE / "sweep_contact_history.toml").points()}
+                  | {p.name: f"{PRESET}_contact_history=keep"
+                     for p in load_sweep(HERE / "sweep_contact_history_preset.toml").points()})
 
 
 def load_points() -> pd.DataFrame:
