@@ -279,8 +279,8 @@ def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
             f"{', '.join(r for _, r, _ in n40[:-1])} and {n40[-1][1]} at N = 40 (H = "
             f"{', '.join(h for h, _, _ in n40[:-1])} and {n40[-1][0]})") in text
     preset = by[("preset", "20")]
-    assert (f"under the preset, at N = 20 and H = {' and '.join(h for h, _, _ in preset)}, by "
-            f"{' and '.join(r for _, r, _ in preset)}") in text
+    assert (f"under the preset, at N = 20 and H = {', '.join(h for h, _, _ in preset[:-1])} and {preset[-1][0]}, by "
+            f"{', '.join(r for _, r, _ in preset[:-1])} and {preset[-1][1]}") in text
     assert f"from {n20[0][2].lstrip('+')} to {n20[-1][2].lstrip('+')} of T_M at N = 20" in text
     assert f"(N = 40: {n40[0][2].lstrip('+')} to {n40[-1][2].lstrip('+')}, more at equal H)" in text
     step = (ROOT / "validation" / "convergence" / "step.md").read_text()
