@@ -98,11 +98,7 @@ class ForceSeparation(Stage):
         schedule's) on the pulled ends, the twist hold and the optional drag; issued again on an
         engine restarted from a snapshot."""
         set_friction(sim, sim.config.material.friction)
-        tension_fixes(sim)
-        free_extra = (sim.config.protocol.free_end_tension - 1.0) * sim.beads.stretching_tension
-        if free_extra:  # the free ends at free_end_tension t_0 (brush A's top ends, brush B's bottom ends)
-            sim.engine.command(f"fix free_tension_top top_A addforce 0 0 {free_extra:.10g}\n"
-                               f"fix free_tension_bottom bottom_B addforce 0 0 {-free_extra:.10g}")
+        tension_fixes(sim, free_ends=sim.config.protocol.free_end_tension)
         self.schedule.set_tension(sim)
         sim.engine.command("""
             variable minus_extra_tension equal -v_extra_tension

@@ -89,13 +89,19 @@ def set_friction(sim, mu: float) -> None:
     sim.current_friction = mu
 
 
-def tension_fixes(sim) -> None:
-    """t_0 on every end: +z on the top ends, -z on the bottom ends."""
+def tension_fixes(sim, free_ends: float = 1.0) -> None:
+    """t_0 on every end: +z on the top ends, -z on the bottom ends; with ``free_ends`` = f, the
+    free ends of a separation (brush A's top ends, brush B's bottom ends) carry f t_0 instead
+    (``protocol.free_end_tension``; their s is the twist hold's, :func:`yarnmd.twist_hold.free_end_shear`)."""
     t0 = sim.beads.stretching_tension
     sim.engine.command(f"""
         fix stretch_top top_ends addforce 0 0 {t0:.10g}
         fix stretch_bottom bottom_ends addforce 0 0 {-t0:.10g}
     """)
+    if free_ends != 1.0:
+        extra = (free_ends - 1.0) * t0
+        sim.engine.command(f"fix free_tension_top top_A addforce 0 0 {extra:.10g}\n"
+                           f"fix free_tension_bottom bottom_B addforce 0 0 {-extra:.10g}")
 
 
 def set_axis(sim) -> None:
