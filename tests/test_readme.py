@@ -177,6 +177,8 @@ def test_the_readme_step_table_is_step_md():
     assert f"| free ends' s | taken away, the free ends keep t_0 (`twist_hold = \"grips_no_s\"`) | {equal('twist_hold=grips_no_s')} |" in text
     assert (f"| free ends' t_0 | doubled, with their s (`free_end_tension = 2`; ln over the free ends' tension) | "
             f"{equal('free_end_tension=2')} |") in text
+    assert (f"| contacts' history | kept across restarts, where every run set it to zero (`contact_history = \"keep\"`) | "
+            f"{equal('contact_history=keep')} |") in text
     assert f"| prestrain | 1e-4, with holds of 40 L/c | {equal('prestrain=0.0001_loading_schedule=holds_hold_time=40')} |" in text
     packing, base = rows[("packing_fraction=0.9", 2.14)]["same"], rows[("base", 2.14)]["same"]
     assert f"| {packing} (phi = 0.8: {base}) |" in text
