@@ -70,6 +70,9 @@ def bare_once(run_dir: Path, commands: Path, steps: int) -> dict:
     script = run_dir / ".bench.in"
     text = commands.read_text()
     text = text.replace("log ", "# log ")  # no second log file
+    # the driver read a copy of twist.restart with its contact-history fix renamed (Engine.read_restart),
+    # removed since; a fresh lmp's first pair style is instance 0, which the twist's is not: reset too
+    text = re.sub(r"^read_restart .*$", "read_restart twist.restart", text, flags=re.M)
     script.write_text(text + f"\nrun {steps}\n")
     proc = subprocess.run([lmp_executable(), "-in", str(script), "-log", "none", "-screen", "none"], cwd=run_dir,
                           env=child_environment(), capture_output=True, text=True)

@@ -371,7 +371,6 @@ class Holds(LoadingSchedule):
         always names a whole one) and its broken bonds."""
         self.rested, self.rested_broken = stage.snapshot(sim, f"hold_{len(self.holds)}"), sim.broken_bonds()
 
-
     def checkpoint(self):
         """The holds so far, the bracket, the next target and the rested state it starts from."""
         r = self.rested

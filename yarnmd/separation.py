@@ -21,8 +21,8 @@ from . import model
 from .files import atomic_write_json
 from .loading import LoadingSchedule, loading_schedule
 from .measure import PEAK_WINDOW_CHUNKS, peak_tension, slips_from_displacements
-from .stages import Stage, StageError, measure_yarn, set_axis, set_friction, tension_fixes, twist_fixes, twisted_staple
 from .run_folder import RunFolderError, read_json_object, sha256
+from .stages import Stage, StageError, measure_yarn, set_axis, set_friction, tension_fixes, twist_fixes, twisted_staple
 from .twist_hold import twist_hold
 
 
