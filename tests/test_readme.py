@@ -269,7 +269,7 @@ def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
     """The rises of ln(t_M / t_0) with the free ends' tension doubled, and the range of B, that the
     README quotes are validation/convergence/free_ends.md's."""
     table = (ROOT / "validation" / "convergence" / "free_ends.md").read_text()
-    rows = re.findall(r"^\| (probe, d/2, 1e-3|preset) \| (\d+) \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.]+ \| "
+    rows = re.findall(r"^\| (probe, d/2, 1e-3|preset|preset, seed=2) \| (\d+) \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.]+ \| "
                       r"([0-9.]+) \| [+-][0-9.]+ \| ([+-][0-9.]+) \|", table, flags=re.M)
     by = {}
     for numerics, n, h, rise, b in rows:
@@ -283,6 +283,8 @@ def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
     preset = by[("preset", "20")]
     assert (f"under the preset, at N = 20 and H = {', '.join(h for h, _, _ in preset[:-1])} and {preset[-1][0]}, by "
             f"{', '.join(r for _, r, _ in preset[:-1])} and {preset[-1][1]}") in text
+    (h40, rise40, _), = by[("preset, seed=2", "40")]
+    assert f"and at N = 40 (seed 2, H = {h40}) by {rise40}." in text
     assert f"from {n20[0][2].lstrip('+')} to {n20[-1][2].lstrip('+')} of T_M at N = 20" in text
     assert f"(N = 40: {n40[0][2].lstrip('+')} to {n40[-1][2].lstrip('+')}, more at equal H)" in text
     step = (ROOT / "validation" / "convergence" / "step.md").read_text()
