@@ -87,7 +87,7 @@ class FakeStage(ForceSeparation):
     def save_checkpoint(self, sim):
         self.checkpoints.append(json.loads(json.dumps(self.checkpoint_data(sim))))  # as a new process reads it
 
-    def restart_from(self, sim, snap):
+    def restart_from(self, sim, snap, contact_history=None):
         self.restarts.append(snap)
         sim.engine.time, sim.engine.step = snap["time"], snap["step"]
         self.last_slips, self.last_time = snap["last_slips"].copy(), snap["last_time"]

@@ -88,21 +88,29 @@ def test_every_run_reports_the_bead_chain_friction(tmp_path):
     assert cal["twist_friction"]["effective"] < 0.08
 
 
+def _kill_when(proc, ready, what: str) -> None:
+    """SIGKILL ``proc`` once ``ready()`` is true (it may raise OSError or ValueError until then)."""
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            if ready():
+                break
+        except (OSError, ValueError):
+            pass
+        time.sleep(0.02)
+    assert proc.poll() is None, f"the run ended before {what}"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
 def test_a_twisted_run_killed_during_the_separation_resumes_after_the_twist_and_agrees(twisted_runs, tmp_path):
     reference = twisted_runs["frozen"]
     b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "killed")
     proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     state, history = b.directory / STATE_FILE, b.directory / "history_separate.csv"
-    deadline = time.time() + 300
-    while time.time() < deadline and proc.poll() is None:
-        # killed once the separation has written a few chunks of its history
-        if history.exists() and len(history.read_text().splitlines()) > 3:
-            break
-        time.sleep(0.05)
-    assert proc.poll() is None, "the run ended before it could be killed"
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    # killed once the separation has written a few chunks of its history
+    _kill_when(proc, lambda: len(history.read_text().splitlines()) > 3, "it could be killed")
     done = json.loads(state.read_text())["stages"]
     assert "twist" in done and "separate" not in done
     twist_steps = done["twist"]["steps"]
@@ -114,29 +122,74 @@ def test_a_twisted_run_killed_during_the_separation_resumes_after_the_twist_and_
     json.loads((b.directory / RESULT_FILE).read_text())  # complete, valid JSON
 
 
+def test_a_twist_killed_mid_stage_resumes_from_its_last_checkpoint_on_the_uninterrupted_path(tmp_path):
+    """A checkpoint every chunk (numerics.checkpoint_time); killed once the twist is locked at
+    mu_m, the twist goes on from its last checkpoint, not from the stretch, with the contacts'
+    tangential history the uninterrupted twist had (the default contact_history is reset)."""
+    every_chunk = ["protocol.twist_turns=1", "numerics.checkpoint_time=0.5"]
+    whole = _run(tmp_path, "whole", *every_chunk)
+    never = _run(tmp_path, "never", "protocol.twist_turns=1", "numerics.checkpoint_time=1e6")
+    # writing checkpoints moves nothing: measured equal to all digits
+    assert never["theta"] == whole["theta"] and never["T_M_over_T0"] == whole["T_M_over_T0"]
+    b = build(load_config(overrides=TINY + every_chunk), tmp_path / "killed")
+    proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = b.directory / ".twist_checkpoint.json"
+    _kill_when(proc, lambda: json.loads(checkpoint.read_text())["locked"], "the twist was locked")
+    rows = len(json.loads(checkpoint.read_text())["history"])
+    assert "twist" not in json.loads((b.directory / STATE_FILE).read_text())["stages"]
+    lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
+                           text=True).stderr
+    assert re.search(r"twist: resumed after [\d.]+ L/c, theta = [\d.]+ rad, locked", lines)
+    resumed = json.loads((b.directory / RESULT_FILE).read_text())
+    history = pd.read_csv(b.directory / "history_twist.csv")
+    reference = pd.read_csv(tmp_path / "whole" / "history_twist.csv")
+    assert rows < len(history) and history[:rows].equals(reference[:rows])  # killed with chunks to go
+    assert resumed["stages"]["twist"]["steps"] == whole["stages"]["twist"]["steps"]
+    # LAMMPS's set-up on the restart sums the forces in another order: measured 3.9e-9 of theta
+    # with the history kept, 1.1e-4 with it reset; T_M to all digits
+    assert resumed["theta"] == pytest.approx(whole["theta"], rel=1e-7)
+    assert resumed["T_M_over_T0"] == pytest.approx(whole["T_M_over_T0"], rel=1e-7)
+    assert not list(b.directory.glob(".twist*"))  # the checkpoint and its snapshot are gone
+
+
+#: How far a resumed stage's measurements may be from the uninterrupted ones, relative to the
+#: largest value of each column: LAMMPS's set-up of a restart read sums forces in another order.
+RESUME_ROUND_OFF = 1e-6
+
+
+def _most_apart(a: pd.DataFrame, b: pd.DataFrame) -> float:
+    """The largest difference between two tables of the same shape, over each numeric column's
+    largest magnitude (their other columns must be equal); neighbour-list builds, a cost that
+    the set-up shifts, are left out."""
+    a, b = (t.drop(columns=["neighbor_builds"], errors="ignore") for t in (a, b))
+    assert list(a.columns) == list(b.columns) and len(a) == len(b)
+    numeric = a.select_dtypes("number").columns
+    assert a.drop(columns=numeric).equals(b.drop(columns=numeric))
+    scale = np.maximum(a[numeric].abs().max(), 1e-300)
+    return float(((a[numeric] - b[numeric]).abs().max() / scale).max())
+
+
 HOLDS = ["protocol.twist_turns=1", "protocol.loading_schedule=holds", "protocol.hold_time=10",
          "numerics.contact_history=keep"]
 
 
-def test_holds_killed_mid_separation_resume_from_the_last_rest_and_end_as_the_uninterrupted_run(tmp_path):
+@pytest.mark.parametrize("history", ["keep", "reset"])
+def test_holds_killed_mid_separation_resume_from_the_last_rest_and_end_as_the_uninterrupted_run(tmp_path, history):
     """The holds write a checkpoint at the start of every hold; a run killed during a later hold
     goes on from it, not from the twist, and ends on the uninterrupted run's holds and t_M."""
-    whole = _run(tmp_path, "whole", *HOLDS)
-    b = build(load_config(overrides=TINY + HOLDS), tmp_path / "killed")
+    holds = HOLDS[:-1] + [f"numerics.contact_history={history}"]
+    whole = _run(tmp_path, "whole", *holds)
+    b = build(load_config(overrides=TINY + holds), tmp_path / "killed")
     proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint = b.directory / CHECKPOINT_FILE
-    deadline = time.time() + 300
-    while time.time() < deadline and proc.poll() is None:
-        try:  # killed once three holds are over
-            if len(json.loads(checkpoint.read_text())["schedule_state"]["holds"]) >= 3:
-                break
-        except (OSError, ValueError):
-            pass
-        time.sleep(0.05)
-    assert proc.poll() is None, "the run ended before it could be killed"
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+
+    def two_holds_the_last_rested():  # the next hold goes on from a rest: the history is kept
+        state = json.loads(checkpoint.read_text())["schedule_state"]
+        return len(state["holds"]) >= 2 and state["holds"][-1]["outcome"] == "rests"
+
+    _kill_when(proc, two_holds_the_last_rested, "it could be killed")
     done = len(json.loads(checkpoint.read_text())["schedule_state"]["holds"])
     lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
                            text=True).stderr
@@ -144,29 +197,41 @@ def test_holds_killed_mid_separation_resume_from_the_last_rest_and_end_as_the_un
     resumed = json.loads((b.directory / RESULT_FILE).read_text())
     sep, ref = resumed["stages"]["separate"], whole["stages"]["separate"]
     assert len(ref["holds"]) > done + 1  # it was killed with holds to go
-    # measured: the same holds, bracket and t_M to all digits, and the same steps
-    assert sep["holds"] == ref["holds"] and sep["holds_bracket_ln_t"] == ref["holds_bracket_ln_t"]
-    assert resumed["T_M_over_T0"] == whole["T_M_over_T0"] and sep["steps"] == ref["steps"]
+    # the same holds, bracket, t_M and steps to all digits; the slips to round-off, as LAMMPS's
+    # set-up of the restart sums the forces in another order: measured 1.1e-8 of the history's
+    # largest values with keep and with reset (whose resume keeps the history the holds went on
+    # with); 8.2e-3 with reset had the resume dropped it
+    assert [(h["ln_t"], h["outcome"]) for h in sep["holds"]] == [(h["ln_t"], h["outcome"]) for h in ref["holds"]]
+    assert sep["holds_bracket_ln_t"] == ref["holds_bracket_ln_t"] and sep["steps"] == ref["steps"]
+    assert resumed["T_M_over_T0"] == whole["T_M_over_T0"]
     history = pd.read_csv(b.directory / "history_separate.csv")
-    assert history.equals(pd.read_csv(tmp_path / "whole" / "history_separate.csv"))
+    reference = pd.read_csv(tmp_path / "whole" / "history_separate.csv")
+    assert _most_apart(history, reference) < RESUME_ROUND_OFF
+    assert _most_apart(pd.DataFrame(sep["holds"]), pd.DataFrame(ref["holds"])) < RESUME_ROUND_OFF
     assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
 
 
-def test_a_checkpoint_that_does_not_match_the_twist_is_not_resumed_from(tmp_path):
+@pytest.mark.parametrize("stage, previous", [("twist", "stretch"), ("separate", "twist")])
+def test_a_checkpoint_that_does_not_match_the_previous_stage_is_not_resumed_from(tmp_path, stage, previous):
     whole = _run(tmp_path, "whole", *HOLDS)
     folder = tmp_path / "whole"
-    (folder / CHECKPOINT_FILE).write_text(json.dumps({
-        "yarnmd_checkpoint": 1, "schedule": "holds", "earlier_transits": 5.0, "earlier_steps": 10, "history": [],
-        "schedule_state": {"rested": {"file": "twist.restart"}}, "checks": {"twist.restart": "0" * 64}}))
+    data = {"twist": {"snapshot": f"{previous}.restart", "start_time": 0.0, "start_step": 0, "locked": False,
+                      "lock_time": None, "history": []},
+            "separate": {"schedule": "holds", "earlier_transits": 5.0, "earlier_steps": 10, "history": [],
+                         "schedule_state": {"rested": {"file": f"{previous}.restart"}}}}[stage]
+    (folder / f".{stage}_checkpoint.json").write_text(json.dumps(
+        {"yarnmd_checkpoint": 1, **data, "checks": {f"{previous}.restart": "0" * 64}}))
     state = json.loads((folder / STATE_FILE).read_text())
-    del state["stages"]["separate"]
-    state["order"].remove("separate")
+    for redo in state["order"][state["order"].index(stage):]:
+        del state["stages"][redo]
+    state["order"] = state["order"][:state["order"].index(stage)]
     (folder / STATE_FILE).write_text(json.dumps(state))
     lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(folder)], capture_output=True,
                            text=True).stderr
-    assert re.search(r"separate: not resumed from \.separate_checkpoint\.json \((.*) differ from what it "
-                     r"recorded\); starting over from the twist", lines).group(1) == "config_hash, twist.restart"
+    assert re.search(rf"{stage}: not resumed from \.{stage}_checkpoint\.json \((.*) differ from what it "
+                     rf"recorded\); starting over from the {previous}", lines).group(1) == f"config_hash, {previous}.restart"
     again = json.loads((folder / RESULT_FILE).read_text())
+    assert again["theta"] == whole["theta"]
     assert again["stages"]["separate"]["holds"] == whole["stages"]["separate"]["holds"]
 
 
@@ -182,38 +247,33 @@ def test_a_restart_keeps_its_contacts_tangential_forces_or_sets_them_to_zero_as_
     """LAMMPS names the contact-history fix after the pair's instance number in the process, and
     gives a restart's history only to a fix of the same name; Engine.read_restart renames it."""
     folder = twisted_dir / "frozen"
+    writer = _engine_reading(folder, "twist.restart", "keep")  # the twist's springs, in this instance now
+    written = np.sort(_tangential_forces(writer))  # pair/local lists the contacts in the lists' order
+    writer.command(f"write_restart {writer.quoted(tmp_path / 'written.restart')}")
+    writer.close()
+    shutil.copy(tmp_path / "written.restart", folder / "written.restart")
     forces = []
-    for source in ("twist.restart", "again.restart", "again.restart"):
-        engine = Engine(folder)
-        engine.command("processors 1 1 *")
-        engine.read_restart(Path(source), history)
-        engine.file(folder / "settings.lmp")
-        forces.append(_tangential_forces(engine))
-        if source == "twist.restart":
-            engine.command(f"write_restart {engine.quoted(tmp_path / 'again.restart')}")
-            shutil.copy(tmp_path / "again.restart", folder / "again.restart")
+    for _ in range(2):
+        engine = _engine_reading(folder, "written.restart", history)
+        forces.append(np.sort(_tangential_forces(engine)))
         engine.close()
-    (folder / "again.restart").unlink()
-    # measured on the twisted 4-fibre yarn: sum |f_t| 0.79 kept, 0.09 reset (the tangential
-    # damping alone), the same read after read
+    (folder / "written.restart").unlink()
+    # measured on the twisted 4-fibre yarn: sum |f_t| 0.79 in the writer; its reader gets them
+    # (keep) or 0.09, the tangential damping alone (reset); the same read after read
+    assert written.sum() > 0.5
     assert forces[1] == pytest.approx(forces[0], rel=1e-9, abs=1e-15)
-    assert forces[2] == pytest.approx(forces[0], rel=1e-9, abs=1e-15)
-    kept = _tangential_forces_kept(folder)
     if history == "keep":
-        assert forces[0] == pytest.approx(kept, rel=1e-9, abs=1e-15)
+        assert forces[0] == pytest.approx(written, rel=1e-9, abs=1e-15)
     else:
-        assert forces[0].sum() < 0.2 * kept.sum()
+        assert forces[0].sum() < 0.2 * written.sum()
 
 
-def _tangential_forces_kept(folder):
+def _engine_reading(folder, restart: str, history: str) -> Engine:
     engine = Engine(folder)
     engine.command("processors 1 1 *")
-    engine.read_restart(Path("twist.restart"), "keep")
+    engine.read_restart(Path(restart), history)
     engine.file(folder / "settings.lmp")
-    try:
-        return _tangential_forces(engine)
-    finally:
-        engine.close()
+    return engine
 
 
 def test_a_separation_seeded_with_copy_stages_starts_from_the_source_yarn(twisted_runs, twisted_dir, tmp_path):

@@ -282,6 +282,9 @@ class Numerics(Section):
     neighbor_skin: float = _param(0.1, "neighbour-list skin; LAMMPS rebuilds the lists when a bead has moved "
                                   "half of it (a numerical knob: it moves no force, only the cost)", "d",
                                   _between(0.0, 1.0, hi_open=False))
+    checkpoint_time: float = _param(10.0, "the twist (by forces) writes a checkpoint (a restart file and "
+                                    ".twist_checkpoint.json) every this long, so a stopped twist resumes from the "
+                                    "last one, not from the stretch", "L/c", _between(0.0, float("inf")))
     contact_history: str = _param("reset", "the contacts' tangential (Mindlin) history where a run reads a restart "
                                   "file (each stage's start, each return to a snapshot): 'reset': set to zero, as "
                                   "runs before this option did (but where LAMMPS's fix names agreed by chance); "
@@ -298,7 +301,8 @@ LATER_FIELDS = {"protocol.separation_criterion": "sliding", "protocol.separation
                 "protocol.probe_max_strain": None, "numerics.neighbor_skin": 0.1,
                 "protocol.probe_sliding_factor": None, "numerics.compress_dumps": True, "protocol.hold_time": 20.0,
                 "protocol.hold_ln_tolerance": 0.05, "protocol.hold_first_ln": None,
-                "protocol.free_end_tension": 1.0, "numerics.contact_history": "reset"}
+                "protocol.free_end_tension": 1.0, "numerics.contact_history": "reset",
+                "numerics.checkpoint_time": 10.0}
 
 SECTIONS: dict[str, type[Section]] = {"yarn": Yarn, "material": Material, "protocol": Protocol,
                                         "numerics": Numerics}

@@ -333,8 +333,9 @@ class Holds(LoadingSchedule):
     from where it rested (the yarn has seen only tensions under which it rests); after one
     that slid, the run restarts from the restart file of the last rested state. Each hold
     starts by writing a checkpoint (:meth:`checkpoint`: the holds so far and that restart
-    file), so a separation stopped during a hold resumes at its start, from that file, as
-    after a slide, not from the twist. Then
+    file), so a separation stopped during a hold resumes at its start, from that file, not
+    from the twist: with the contacts' history kept if the hold went on from a rest, as the
+    uninterrupted holds did, and as after a slide otherwise. Then
     t_M = t_0 exp((lo + hi) / 2), within [t_0 e^lo, t_0 e^hi]: result.json gives the bracket
     (``holds_bracket_ln_t``) and every hold. The history's sliding_fraction is, with no
     loading (creep speed 0), the fraction of fibres slipping forward at all; the holds decide
@@ -387,7 +388,9 @@ class Holds(LoadingSchedule):
         self.rested = {"path": sim.directory / r["file"], "time": r["time"], "step": r["step"],
                        "last_slips": np.array(r["last_slips"], dtype=float), "last_time": r["last_time"]}
         self.start_hold(data["target"], data["ramp_time"])
-        stage.restart_from(sim, self.rested)
+        # after a rest the uninterrupted holds went on from it with the contacts' history they had
+        went_on = bool(self.holds) and self.holds[-1]["outcome"] == "rests"
+        stage.restart_from(sim, self.rested, "keep" if went_on else None)
 
     def ramp_time_s(self, sim) -> float:
         return HOLD_RAMP_FRACTION * self.hold_time * sim.beads.transit_time

@@ -18,10 +18,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import model
-from .files import atomic_write_json
+from .checkpoint import Checkpoint
 from .loading import LoadingSchedule, loading_schedule
 from .measure import PEAK_WINDOW_CHUNKS, peak_tension, slips_from_displacements
-from .run_folder import RunFolderError, read_json_object, sha256
 from .stages import Stage, StageError, measure_yarn, set_axis, set_friction, tension_fixes, twist_fixes, twisted_staple
 from .twist_hold import twist_hold
 
@@ -29,7 +28,7 @@ from .twist_hold import twist_hold
 #: Displacement mode: the grips reach their speed over this many transit times L/c.
 GRIP_START_TRANSITS = 2.0
 #: Where a force separation keeps what resuming it needs (schedules that checkpoint: holds).
-CHECKPOINT_FILE = ".separate_checkpoint.json"
+CHECKPOINT_FILE = ".separate_checkpoint.json"  # Checkpoint(sim, "separate").path's name
 
 
 def fibre_slips(sim, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -84,6 +83,7 @@ class ForceSeparation(Stage):
         self.t_half_sliding = None  # t when half the fibres first slid in the quasi-static loading
         self.t_M = None
         self.hold = twist_hold(p.twist_hold)
+        self.checkpoint = Checkpoint(sim, self.name)
         self.schedule.begin(sim)
         self.apply_fixes(sim)
         self.resumed = None  # what the stage resumed from, for the progress line
@@ -110,15 +110,17 @@ class ForceSeparation(Stage):
         if sim.config.protocol.separation_damping > 0:
             sim.engine.command(f"fix separation_drag all viscous {sim.beads.separation_drag:.10g}")
 
-    # resuming: the checkpoint -------------------------------------------------------------
+    # resuming: the checkpoint (yarnmd.checkpoint) -----------------------------------------
     def checkpoint_data(self, sim) -> dict | None:
-        """The stage's part of a checkpoint (its time, steps and history so far) and the
-        schedule's; None if the schedule keeps none."""
+        """The stage's part of a checkpoint (its time and steps up to the schedule's snapshot,
+        its history so far) and the schedule's; None if the schedule keeps none."""
         state = self.schedule.checkpoint()
         if state is None:
             return None
-        return {"yarnmd_checkpoint": 1, "schedule": self.schedule.name,
-                "earlier_transits": self.earlier_transits, "earlier_steps": self.earlier_steps,
+        at = state["rested"]  # taken since the last restart (or at it): its time and steps count
+        return {"schedule": self.schedule.name,
+                "earlier_transits": self.earlier_transits + (at["time"] - self.start_time) / sim.beads.transit_time,
+                "earlier_steps": self.earlier_steps + at["step"] - self.start_step,
                 "history": self.history, "schedule_state": state}
 
     def resume_from(self, sim, checkpoint: dict) -> None:
@@ -129,60 +131,32 @@ class ForceSeparation(Stage):
         self.schedule.resume(self, sim, checkpoint["schedule_state"])
 
     def save_checkpoint(self, sim) -> None:
-        """Write the checkpoint (rank 0, atomically), with the config hash and the sha256 of the
-        twist's restart file and of the snapshot it resumes from, to check them on resuming."""
+        """Write the checkpoint, to resume from the snapshot the schedule names."""
         data = self.checkpoint_data(sim)
-        if data is None or not sim.engine.is_root:
-            return
-        data["checks"] = self.checkpoint_checks(sim, data["schedule_state"]["rested"]["file"])
-        atomic_write_json(sim.directory / CHECKPOINT_FILE, data)
-
-    def checkpoint_checks(self, sim, snapshot: str) -> dict:
-        previous = sim.directory / f"{sim.state.last_done()}.restart"
-        if getattr(self, "previous_sha256", None) is None:
-            self.previous_sha256 = sha256(previous)
-        return {"config_hash": sim.state.data.get("config_hash"), previous.name: self.previous_sha256,
-                snapshot: sha256(sim.directory / snapshot)}
+        if data is not None:
+            self.checkpoint.save(data, data["schedule_state"]["rested"]["file"])
 
     def read_checkpoint(self, sim) -> dict | None:
         """The checkpoint a stopped run of this separation left, if it is whole and matches this
         folder (its config, the twist's restart and its snapshot); else None: the separation
         starts over from the twist, as it would without one. Sets ``self.resumed``."""
-        path = sim.directory / CHECKPOINT_FILE
-        if not path.is_file():
-            return None
-        try:
-            data = read_json_object(path)
-            state = data["schedule_state"]
+        def snapshot_of(data):
             if data.get("schedule") != self.schedule.name:
                 raise ValueError(f"it is a checkpoint of the {data.get('schedule')!r} schedule")
-            snapshot = state["rested"]["file"]
-            if not (sim.directory / snapshot).is_file():
-                raise ValueError(f"its snapshot {snapshot} is missing")
-            checks = self.checkpoint_checks(sim, snapshot)
-            differ = [name for name, value in checks.items() if data["checks"].get(name) != value]
-            if differ:
-                raise ValueError(f"{', '.join(differ)} differ from what it recorded")
-        except (RunFolderError, ValueError, KeyError, TypeError, AttributeError, OSError) as exc:
-            self.resumed = f"separate: not resumed from {CHECKPOINT_FILE} ({exc}); starting over from the twist"
-            return None
-        holds = state.get("holds", [])
-        self.resumed = (f"separate: resumed after {len(holds)} holds ({data['earlier_transits']:.4g} L/c), "
-                        f"from the rest at ln t/t0 = {state.get('lo', 0.0):.4g}")
-        return data
+            return data["schedule_state"]["rested"]["file"]
 
-    @staticmethod
-    def remove_checkpoint(sim) -> None:
-        """Remove the checkpoint and any snapshot left (by a run that did not resume from them)."""
-        if sim.engine.is_root:
-            (sim.directory / CHECKPOINT_FILE).unlink(missing_ok=True)
-            for left in sim.directory.glob(".separate_*.restart"):
-                left.unlink(missing_ok=True)
+        data, self.resumed = self.checkpoint.read(snapshot_of)
+        if data is not None:
+            state = data["schedule_state"]
+            self.resumed = (f"separate: resumed after {len(state.get('holds', []))} holds "
+                            f"({data['earlier_transits']:.4g} L/c), from the rest at ln t/t0 = "
+                            f"{state.get('lo', 0.0):.4g}")
+        return data
 
     def snapshot(self, sim, name: str) -> dict:
         """Write a restart file of the yarn now (``.separate_<name>.restart`` in the run
         folder); returns what :meth:`restart_from` needs to go back to it."""
-        path = sim.directory / f".separate_{name}.restart"
+        path = self.checkpoint.snapshot_path(name)
         sim.engine.command(f"write_restart {sim.engine.quoted(path)}")
         return {"time": sim.engine.time, "step": sim.engine.step, "path": path,
                 "last_slips": self.last_slips.copy(), "last_time": self.last_time}
@@ -192,13 +166,15 @@ class ForceSeparation(Stage):
         if sim.engine.is_root:
             snap["path"].unlink(missing_ok=True)
 
-    def restart_from(self, sim, snap: dict) -> None:
+    def restart_from(self, sim, snap: dict, contact_history: str | None = None) -> None:
         """Go back to the snapshot ``snap`` and go on from there: LAMMPS restarts from its
-        restart file, the stage's fixes are issued again (with the tension the schedule gives
-        now), and the slip speeds are measured from the slips the snapshot kept."""
+        restart file (the contacts' history as ``contact_history`` says, by default as
+        numerics.contact_history does), the stage's fixes are issued again (with the tension
+        the schedule gives now), and the slip speeds are measured from the slips the snapshot
+        kept."""
         self.earlier_transits += super().transits(sim)
         self.earlier_steps += sim.engine.step - self.start_step
-        sim.restart_engine(snap["path"], self)
+        sim.restart_engine(snap["path"], self, contact_history)
         self.start_time, self.start_step = sim.engine.time, sim.engine.step
         self.last_slips, self.last_time = snap["last_slips"].copy(), snap["last_time"]
         self.t_half_sliding = None
@@ -262,7 +238,7 @@ class ForceSeparation(Stage):
         t0 = sim.beads.stretching_tension
         tw = measure_yarn(sim)
         self.schedule.finish(self, sim)
-        self.remove_checkpoint(sim)
+        self.checkpoint.remove()
         return {"t0": t0, "t_M": self.t_M, "t_M_over_t0": self.t_M / t0, "T_0": sim.geometry.n_fibres * t0 / 2,
                 "T_M": sim.geometry.n_fibres * self.t_M / 2, "twist_at_t_M": tw.as_dict(),
                 "loading_schedule": self.schedule.name, **self.schedule.results(),

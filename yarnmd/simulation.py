@@ -121,8 +121,11 @@ class Simulation:
                 self._run_stage(stage, progress)
         return self.finish()
 
-    def _start(self, previous: str | None, stage: str, restart: Path | None = None) -> Engine:
-        """Start LAMMPS for ``stage``: from the data file, the previous stage's restart, or ``restart``."""
+    def _start(self, previous: str | None, stage: str, restart: Path | None = None,
+               contact_history: str | None = None) -> Engine:
+        """Start LAMMPS for ``stage``: from the data file, the previous stage's restart, or
+        ``restart``, the contacts' history as ``contact_history`` says (by default as
+        numerics.contact_history does)."""
         engine = Engine(self.directory, log_append=(self.directory / "log.lammps").exists(),
                         threads=self.config.numerics.omp_threads)
         self.engine = engine
@@ -131,7 +134,8 @@ class Simulation:
             engine.file(self.directory / INPUT_FILE)
         else:
             engine.command("processors 1 1 *")
-            engine.read_restart(Path(restart or previous + ".restart"), self.config.numerics.contact_history)
+            engine.read_restart(Path(restart or previous + ".restart"),
+                                contact_history or self.config.numerics.contact_history)
             engine.file(self.directory / SETTINGS_FILE)
         engine.command("thermo_style custom step time ke pe\nthermo_modify norm no lost error")
         # bond tensions for the stage-end bond dump; computed only when dumped
@@ -140,11 +144,11 @@ class Simulation:
         self._positions_step = None
         return engine
 
-    def restart_engine(self, restart: Path, stage: Stage) -> None:
+    def restart_engine(self, restart: Path, stage: Stage, contact_history: str | None = None) -> None:
         """Replace the running LAMMPS by one read from ``restart``, a snapshot inside ``stage``
         (the stage issues its fixes again); its trajectory dump starts over from there."""
         self.engine.close()
-        self._start(None, stage.name, restart=restart)
+        self._start(None, stage.name, restart=restart, contact_history=contact_history)
         start_dump(self, stage)
 
     def _run_stage(self, stage: Stage, progress: Progress) -> None:

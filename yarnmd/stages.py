@@ -45,6 +45,7 @@ import math
 
 import numpy as np
 
+from .checkpoint import Checkpoint
 from .errors import YarnmdError
 from .geometry import chain_lengths
 from .lammps_input import friction_command
@@ -115,14 +116,17 @@ def set_axis(sim) -> None:
     sim.engine.command(f"variable yarn_xc equal {xc:.17g}\nvariable yarn_yc equal {yc:.17g}")
 
 
-def twist_fixes(sim, top: str = "top_ends", bottom: str = "bottom_ends", ramp: float = 0.0) -> None:
+def twist_fixes(sim, top: str = "top_ends", bottom: str = "bottom_ends", ramp: float = 0.0,
+                start: float | None = None) -> None:
     """Orthoradial end forces s = t_0 r theta / L, +e_phi on the ``top`` ends, -e_phi on
     the ``bottom`` ends (L: the fibre length); fix IDs twist_top, twist_bottom. With
-    ``ramp`` > 0 (s), s rises linearly from 0 to that over the time ``ramp`` from now."""
+    ``ramp`` > 0 (s), s rises linearly from 0 to that over the time ``ramp`` from ``start``
+    (s; by default now)."""
     set_axis(sim)
     k = f"{shear_coefficient(sim):.10g}"
     if ramp > 0:
-        start, end = sim.engine.time, sim.engine.time + ramp
+        start = sim.engine.time if start is None else start
+        end = start + ramp
         k += f"*((time-{start:.17g})/{ramp:.10g}*(time<{end:.17g})+(time>={end:.17g}))"
     orthoradial_fixes(sim, "twist", top, bottom, k)
 
@@ -208,15 +212,54 @@ class Twist(Stage):
 
     def setup(self, sim):
         super().setup(sim)
-        set_friction(sim, sim.config.protocol.twist_friction)
         self.clamped = sim.config.protocol.twist_control == "clamps"
+        self.locked, self.lock_time, self.fresh = False, None, True
+        self.checkpoint = Checkpoint(sim, self.name)
+        self.checkpoint_at, self.snapshot = sim.engine.time, None  # the last checkpoint's time and file
+        checkpoint = self.resumed = None
+        if not self.clamped:  # turning clamps (fix move) do not resume: that twist starts over
+            checkpoint, self.resumed = self.checkpoint.read(lambda data: data["snapshot"])
+        if checkpoint is None:
+            self.apply_fixes(sim)
+        else:
+            self.resume_from(sim, checkpoint)
+
+    def apply_fixes(self, sim):
+        """The twist's friction, t_0 and s on the ends (s ramped from the stage's start over
+        twist_ramp_time) and the damping, or mu_m and no damping once the twist is locked."""
+        p = sim.config.protocol
+        set_friction(sim, sim.config.material.friction if self.locked else p.twist_friction)
         if self.clamped:
             self._clamps(sim)
         else:
             tension_fixes(sim)
-            twist_fixes(sim, ramp=sim.config.protocol.twist_ramp_time * sim.beads.transit_time)
-        sim.engine.command(f"fix calm all viscous {sim.beads.twist_drag:.10g}")
-        self.locked = False
+            twist_fixes(sim, ramp=p.twist_ramp_time * sim.beads.transit_time, start=self.start_time)
+        if not self.locked:
+            sim.engine.command(f"fix calm all viscous {sim.beads.twist_drag:.10g}")
+
+    # resuming: the checkpoint (yarnmd.checkpoint) -------------------------------------------
+    def save_checkpoint(self, sim) -> None:
+        """A snapshot of the yarn now and the stage's state, to resume from (twist by forces)."""
+        snapshot = self.checkpoint.snapshot_path(f"at_{sim.engine.step}")
+        sim.engine.command(f"write_restart {sim.engine.quoted(snapshot)}")
+        self.checkpoint.save({"snapshot": snapshot.name, "start_time": self.start_time, "start_step": self.start_step,
+                              "locked": self.locked, "lock_time": self.lock_time, "history": self.history},
+                             snapshot.name)
+        if self.snapshot is not None and sim.engine.is_root:
+            self.snapshot.unlink(missing_ok=True)  # the checkpoint names the new one
+        self.snapshot, self.checkpoint_at = snapshot, sim.engine.time
+
+    def resume_from(self, sim, data: dict) -> None:
+        """Go on from the checkpoint ``data``: LAMMPS restarts from its snapshot with the
+        contacts' history kept (the uninterrupted twist went on with it), and the stage's
+        fixes are issued again as they were then."""
+        sim.restart_engine(sim.directory / data["snapshot"], self, contact_history="keep")
+        self.start_time, self.start_step = data["start_time"], data["start_step"]
+        self.locked, self.lock_time, self.history = data["locked"], data["lock_time"], data["history"]
+        self.snapshot, self.checkpoint_at = sim.directory / data["snapshot"], sim.engine.time
+        self.apply_fixes(sim)
+        self.resumed = (f"twist: resumed after {self.transits(sim):.4g} L/c, theta = "
+                        f"{self.history[-1]['theta']:.4g} rad{', locked' if self.locked else ''}")
 
     def _clamps(self, sim):
         """Twist by clamps: every fibre end keeps its height; the top ends turn by +theta/2
@@ -254,7 +297,8 @@ class Twist(Stage):
         turning = self.clamped and sim.engine.step < self.turn_end_step
         if turning:  # stop the clamps exactly at theta / 2
             steps = min(steps, self.turn_end_step - sim.engine.step)
-        sim.engine.run(steps, setup=not self.history or self.history[-1].get("relock", False))
+        sim.engine.run(steps, setup=self.fresh or self.history[-1].get("relock", False))
+        self.fresh = False
         if turning and sim.engine.step >= self.turn_end_step:
             sim.engine.command("unfix clamp_top\nunfix clamp_bottom")
             self._hold(sim)
@@ -276,6 +320,7 @@ class Twist(Stage):
             self.locked = True
             self.lock_time = sim.engine.time
             row["relock"] = True
+            self.checkpoint_now(sim)
             return False
         broken = sim.broken_bonds() if sim.config.material.rupture_strain is not None else 0
         row["broken_bonds"] = broken
@@ -288,10 +333,19 @@ class Twist(Stage):
         if self.transits(sim) >= 20 * p.twist_time:
             raise StageError(f"stage twist: the twist did not settle within {20 * p.twist_time:g} L/c "
                              f"(theta = {tw.twist_angle:.4g} rad, still changing)")
+        self.checkpoint_now(sim)
         return False
+
+    def checkpoint_now(self, sim) -> None:
+        """Save a checkpoint once numerics.checkpoint_time L/c have run since the last one (or
+        since the stage's start): a stopped twist then loses at most that much."""
+        if not self.clamped and (sim.engine.time - self.checkpoint_at) / sim.beads.transit_time >= \
+                sim.config.numerics.checkpoint_time - 1e-9:
+            self.save_checkpoint(sim)
 
     def teardown(self, sim):
         tw = measure_yarn(sim)
+        self.checkpoint.remove()
         if self.clamped:
             sim.engine.command("unfix clamp_top\nunfix clamp_bottom")
         else:
