@@ -8,7 +8,7 @@ The run loop, as :func:`run` and :meth:`Simulation.run` do it::
     for stage in (stretch, twist, separate):
         if state.json says the stage is done: skip it                   # never redo a stage
         start LAMMPS: read_data (first stage) or read_restart <previous stage>.restart
-        stage.setup()                                                   # its fixes
+        stage.setup()                 # its fixes; or go on from its checkpoint (yarnmd.checkpoint)
         until stage.advance() says finished:                            # one chunk of chunk_time L/c
             append a history row, rewrite history_<stage>.csv, report progress
         stage.teardown()                                                # its results

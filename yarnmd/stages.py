@@ -9,7 +9,9 @@
    r theta / L, the same twist theta for every fibre. Runs until the measured twist has
    settled. Then friction is raised to mu_m, the damping removed, and the yarn settles.
    With ``protocol.twist_control = "clamps"`` the ends are instead held at their height
-   and turned by +-theta/2 (the yarn keeps its length, so its fibres stretch).
+   and turned by +-theta/2 (the yarn keeps its length, so its fibres stretch). A twist by
+   forces writes a checkpoint every ``numerics.checkpoint_time`` and, stopped, resumes from
+   the last one (:mod:`yarnmd.checkpoint`).
 3. Separation (:mod:`yarnmd.separation`), either
    - :class:`~yarnmd.separation.ForceSeparation` (the paper's simulations): the free ends
      keep t_0 and s while the tension t on the bottom ends of brush A and the top ends of
