@@ -122,32 +122,45 @@ def test_a_twisted_run_killed_during_the_separation_resumes_after_the_twist_and_
     json.loads((b.directory / RESULT_FILE).read_text())  # complete, valid JSON
 
 
-def test_a_twist_killed_mid_stage_resumes_from_its_last_checkpoint_on_the_uninterrupted_path(tmp_path):
-    """A checkpoint every chunk (numerics.checkpoint_time); killed once the twist is locked at
-    mu_m, the twist goes on from its last checkpoint, not from the stretch, with the contacts'
-    tangential history the uninterrupted twist had (the default contact_history is reset)."""
-    every_chunk = ["protocol.twist_turns=1", "numerics.checkpoint_time=0.5"]
-    whole = _run(tmp_path, "whole", *every_chunk)
+TWIST_CHECKPOINTS = ["protocol.twist_turns=1", "numerics.checkpoint_time=0.5"]  # one every chunk
+
+
+@pytest.fixture(scope="module")
+def twist_checkpointed(tmp_path_factory):
+    """The uninterrupted run with a twist checkpoint every chunk, and its folder."""
+    tmp = tmp_path_factory.mktemp("checkpointed")
+    return _run(tmp, "whole", *TWIST_CHECKPOINTS), tmp / "whole"
+
+
+def test_writing_twist_checkpoints_moves_nothing(twist_checkpointed, tmp_path):
+    whole, _ = twist_checkpointed
     never = _run(tmp_path, "never", "protocol.twist_turns=1", "numerics.checkpoint_time=1e6")
-    # writing checkpoints moves nothing: measured equal to all digits
-    assert never["theta"] == whole["theta"] and never["T_M_over_T0"] == whole["T_M_over_T0"]
-    b = build(load_config(overrides=TINY + every_chunk), tmp_path / "killed")
-    proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    assert never["theta"] == whole["theta"] and never["T_M_over_T0"] == whole["T_M_over_T0"]  # measured: all digits
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_a_twist_killed_mid_stage_resumes_from_its_last_checkpoint_on_the_uninterrupted_path(twist_checkpointed,
+                                                                                             tmp_path, ranks):
+    """Killed once the twist is locked at mu_m, the twist goes on from its last checkpoint, not
+    from the stretch, with the contacts' tangential history the uninterrupted twist had (the
+    default contact_history is reset), on one rank or two."""
+    whole, whole_dir = twist_checkpointed
+    b = build(load_config(overrides=TINY + TWIST_CHECKPOINTS), tmp_path / "killed")
+    command = [sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--np", str(ranks)]
+    proc = subprocess.Popen(command + ["--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint = b.directory / ".twist_checkpoint.json"
     _kill_when(proc, lambda: json.loads(checkpoint.read_text())["locked"], "the twist was locked")
     rows = len(json.loads(checkpoint.read_text())["history"])
     assert "twist" not in json.loads((b.directory / STATE_FILE).read_text())["stages"]
-    lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
-                           text=True).stderr
+    lines = subprocess.run(command, capture_output=True, text=True).stderr
     assert re.search(r"twist: resumed after [\d.]+ L/c, theta = [\d.]+ rad, locked", lines)
     resumed = json.loads((b.directory / RESULT_FILE).read_text())
     history = pd.read_csv(b.directory / "history_twist.csv")
-    reference = pd.read_csv(tmp_path / "whole" / "history_twist.csv")
+    reference = pd.read_csv(whole_dir / "history_twist.csv")
     assert rows < len(history) and history[:rows].equals(reference[:rows])  # killed with chunks to go
     assert resumed["stages"]["twist"]["steps"] == whole["stages"]["twist"]["steps"]
     # LAMMPS's set-up on the restart sums the forces in another order: measured 3.9e-9 of theta
-    # with the history kept, 1.1e-4 with it reset; T_M to all digits
+    # with the history kept (one rank and two alike), 1.1e-4 with it reset; T_M to all digits
     assert resumed["theta"] == pytest.approx(whole["theta"], rel=1e-7)
     assert resumed["T_M_over_T0"] == pytest.approx(whole["T_M_over_T0"], rel=1e-7)
     assert not list(b.directory.glob(".twist*"))  # the checkpoint and its snapshot are gone
