@@ -224,6 +224,37 @@ def test_holds_killed_mid_separation_resume_from_the_last_rest_and_end_as_the_un
     assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
 
 
+@pytest.mark.parametrize("phase", ["probe", "settle"])
+def test_a_probe_killed_mid_separation_resumes_from_its_last_snapshot_and_ends_as_the_uninterrupted_run(
+        twisted_runs, twisted_dir, tmp_path, phase):
+    """The probe (the default schedule) writes a checkpoint at each of its snapshots and where it
+    goes back; killed while probing or after going back, it goes on from there."""
+    whole = twisted_runs["frozen"]
+    b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "killed")
+    proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = b.directory / CHECKPOINT_FILE
+
+    def ready():
+        state = json.loads(checkpoint.read_text())["schedule_state"]
+        return len(state["snapshots"]) >= 3 if phase == "probe" else state["phase"] == phase
+
+    _kill_when(proc, ready, f"its checkpoint in the {phase} phase")
+    lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
+                           text=True).stderr
+    assert re.search(rf"separate: resumed from the snapshot at ln t/t0 = [\d.]+ \({phase}\)", lines)
+    resumed = json.loads((b.directory / RESULT_FILE).read_text())
+    sep, ref = resumed["stages"]["separate"], whole["stages"]["separate"]
+    assert sep["probes"] == ref["probes"]
+    assert _most_apart(pd.DataFrame(sep["settles"]), pd.DataFrame(ref["settles"])) < RESUME_ROUND_OFF
+    assert resumed["T_M_over_T0"] == whole["T_M_over_T0"] and sep["steps"] == ref["steps"]
+    history = pd.read_csv(b.directory / "history_separate.csv")
+    # measured: 3.0e-8 of the history's largest values (probe; 0.33 had the resume dropped the
+    # contacts' history), 0 (settle: the uninterrupted probe read that snapshot too)
+    assert _most_apart(history, pd.read_csv(twisted_dir / "frozen" / "history_separate.csv")) < RESUME_ROUND_OFF
+    assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
+
+
 @pytest.mark.parametrize("stage, previous", [("twist", "stretch"), ("separate", "twist")])
 def test_a_checkpoint_that_does_not_match_the_previous_stage_is_not_resumed_from(tmp_path, stage, previous):
     whole = _run(tmp_path, "whole", *HOLDS)

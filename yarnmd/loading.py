@@ -22,7 +22,9 @@ On the default yarn (N = 20, L/R = 40, 2 turns) the holds bracket ln(t_M / t_0) 
 
 A schedule talks to its stage through: ``stage.separated(sim, row, speed[, factor])``,
 ``stage.check_cap(sim, row)``, ``stage.snapshot(sim, name)``, ``stage.restart_from(sim, snap)``,
-``stage.remove_snapshot(sim, snap)``, ``stage.last_slips`` (m, per fibre) and the results
+``stage.remove_snapshot(sim, snap)``, ``stage.save_checkpoint(sim)`` (the probe and the holds,
+which resume from their last snapshot: :meth:`LoadingSchedule.checkpoint`),
+``stage.last_slips`` (m, per fibre) and the results
 ``stage.t_M`` and ``stage.t_half_sliding`` (N). It defines the LAMMPS variable
 ``extra_tension`` (t - t_0, N) and gives the same tension in Python, :meth:`ln_tension`.
 """
@@ -102,6 +104,24 @@ class LoadingSchedule:
         the stage's fixes, in place of :meth:`started`)."""
         raise NotImplementedError
 
+    @staticmethod
+    def resume_note(data: dict) -> str:
+        """Where a separation resumed from the checkpoint ``data`` goes on, for its user."""
+        return ""
+
+
+def snapshot_json(snap: dict) -> dict:
+    """A stage snapshot (``stage.snapshot``) as JSON: its file's name, time, step and slips."""
+    return {"file": snap["path"].name, "time": snap["time"], "step": snap["step"],
+            "last_slips": snap["last_slips"].tolist(), "last_time": snap["last_time"],
+            **{k: v for k, v in snap.items() if k not in ("path", "time", "step", "last_slips", "last_time")}}
+
+
+def snapshot_from_json(sim, data: dict) -> dict:
+    """The snapshot :func:`snapshot_json` wrote, its file in the run folder."""
+    return {**{k: v for k, v in data.items() if k != "file"}, "path": sim.directory / data["file"],
+            "last_slips": np.array(data["last_slips"], dtype=float)}
+
 
 class ConstantRate(LoadingSchedule):
     """ln(t / t_0) grows at ``loading_rate`` per L/c from t_0 until the brushes separate:
@@ -178,6 +198,9 @@ class Probe(ConstantRate):
     is the yarn the twist stage left (and a frictionless yarn, which nothing brings to rest,
     could not settle).
 
+    Each snapshot, and each return to one, writes a checkpoint: a separation stopped under the
+    probe resumes from the last of them, not from the twist.
+
     ``probe_max_strain`` (unset by default) sends the probe back, as at a separation, once
     the pulled fibres' strain prestrain t / t_0 passes it: the probe's last chunks, far past
     t_M, cost the most (benchmarks/RESULTS.md). ``probe_sliding_factor`` (unset:
@@ -201,6 +224,31 @@ class Probe(ConstantRate):
 
     def snapshot(self, stage, sim, ln_t):
         self.snapshots.append({"ln_t": ln_t, **stage.snapshot(sim, f"probe_{len(self.snapshots)}")})
+        stage.save_checkpoint(sim)
+
+    def checkpoint(self):
+        """The probe's state at its last snapshot (the one written last, or the one it went back
+        to): the snapshots, the loading's phase and ramp, the probes and settles so far."""
+        return {"phase": self.phase, "rate": self.rate, "ramp_ln": self.ramp_ln, "ramp_time": self.ramp_time,
+                "snapshots": [snapshot_json(s) for s in self.snapshots], "probes": self.probe_results,
+                "settles": self.settles, "rested": snapshot_json(self.snapshots[-1])}
+
+    @staticmethod
+    def resume_note(data):
+        return f"from the snapshot at ln t/t0 = {data['rested']['ln_t']:.4g} ({data['phase']})"
+
+    def resume(self, stage, sim, data):
+        self.phase, self.rate, self.ramp_ln, self.ramp_time = data["phase"], data["rate"], data["ramp_ln"], \
+            data["ramp_time"]
+        self.snapshots = [snapshot_from_json(sim, s) for s in data["snapshots"]]
+        self.probe_results, self.settles = data["probes"], data["settles"]
+        missing = [s["path"].name for s in self.snapshots if not s["path"].is_file()]
+        if missing:
+            raise StageError(f"stage separate: the probe's snapshots {', '.join(missing)} are missing")
+        # the uninterrupted probe went on from a snapshot it wrote, with the contacts' history
+        # it had; it read the one it went back to
+        stage.restart_from(sim, self.snapshots[-1], "keep" if self.phase == "probe" else None)
+        self.settle_start, self.rest_chunks = sim.engine.time, 0
 
     def advance(self, stage, sim, row, speed):
         p = sim.config.protocol
@@ -259,11 +307,13 @@ class Probe(ConstantRate):
         # schedule starts from: it needs no settling.
         self.phase, self.rate = ("settle" if snap is not self.snapshots[0] else "quasi-static"), p.loading_rate
         self.ramp_time, self.ramp_ln = snap["time"], snap["ln_t"]
-        for later in [s for s in self.snapshots if s["ln_t"] > snap["ln_t"]]:
-            stage.remove_snapshot(sim, later)
+        later = [s for s in self.snapshots if s["ln_t"] > snap["ln_t"]]
         self.snapshots = [s for s in self.snapshots if s["ln_t"] <= snap["ln_t"]]
         stage.restart_from(sim, snap)
         self.settle_start, self.rest_chunks = sim.engine.time, 0
+        stage.save_checkpoint(sim)
+        for s in later:  # once the checkpoint no longer names them
+            stage.remove_snapshot(sim, s)
 
     def finish(self, stage, sim):
         for snap in self.snapshots:
@@ -374,19 +424,18 @@ class Holds(LoadingSchedule):
 
     def checkpoint(self):
         """The holds so far, the bracket, the next target and the rested state it starts from."""
-        r = self.rested
         return {"holds": self.holds, "lo": self.lo, "hi": self.hi, "hi_from": self.hi_from, "step_ln": self.step_ln,
                 "target": self.target, "ramp_time": self.ramp_time,
-                "rested_broken": self.rested_broken,
-                "rested": {"file": r["path"].name, "time": r["time"], "step": r["step"],
-                           "last_slips": r["last_slips"].tolist(), "last_time": r["last_time"]}}
+                "rested_broken": self.rested_broken, "rested": snapshot_json(self.rested)}
+
+    @staticmethod
+    def resume_note(data):
+        return f"after {len(data['holds'])} holds, from the rest at ln t/t0 = {data['lo']:.4g}"
 
     def resume(self, stage, sim, data):
-        r = data["rested"]
         self.holds, self.lo, self.hi, self.hi_from = data["holds"], data["lo"], data["hi"], data["hi_from"]
         self.step_ln, self.rested_broken = data["step_ln"], data["rested_broken"]
-        self.rested = {"path": sim.directory / r["file"], "time": r["time"], "step": r["step"],
-                       "last_slips": np.array(r["last_slips"], dtype=float), "last_time": r["last_time"]}
+        self.rested = snapshot_from_json(sim, data["rested"])
         self.start_hold(data["target"], data["ramp_time"])
         # after a rest the uninterrupted holds went on from it with the contacts' history they had
         went_on = bool(self.holds) and self.holds[-1]["outcome"] == "rests"

@@ -147,10 +147,8 @@ class ForceSeparation(Stage):
 
         data, self.resumed = self.checkpoint.read(snapshot_of)
         if data is not None:
-            state = data["schedule_state"]
-            self.resumed = (f"separate: resumed after {len(state.get('holds', []))} holds "
-                            f"({data['earlier_transits']:.4g} L/c), from the rest at ln t/t0 = "
-                            f"{state.get('lo', 0.0):.4g}")
+            self.resumed = (f"separate: resumed {self.schedule.resume_note(data['schedule_state'])}, "
+                            f"{data['earlier_transits']:.4g} L/c in")
         return data
 
     def snapshot(self, sim, name: str) -> dict:
