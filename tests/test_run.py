@@ -255,6 +255,35 @@ def test_a_probe_killed_mid_separation_resumes_from_its_last_snapshot_and_ends_a
     assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
 
 
+@pytest.mark.parametrize("schedule", ["constant", "linear"])
+def test_a_ramp_killed_mid_separation_resumes_from_its_last_checkpoint_and_ends_as_the_uninterrupted_run(
+        tmp_path, schedule):
+    """The constant and linear ramps write a checkpoint every numerics.checkpoint_time; writing
+    them moves nothing, and a run killed mid-ramp goes on from the last one."""
+    ramp = ["protocol.twist_turns=1", f"protocol.loading_schedule={schedule}"]
+    whole = _run(tmp_path, "whole", *ramp, "numerics.checkpoint_time=0.5")
+    never = _run(tmp_path, "never", *ramp, "numerics.checkpoint_time=1e6")
+    assert never["T_M_over_T0"] == whole["T_M_over_T0"] and never["theta"] == whole["theta"]  # measured: all digits
+    b = build(load_config(overrides=TINY + ramp + ["numerics.checkpoint_time=0.5"]), tmp_path / "killed")
+    proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = b.directory / CHECKPOINT_FILE
+    _kill_when(proc, lambda: len(json.loads(checkpoint.read_text())["history"]) >= 10, "ten ramp checkpoints")
+    lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
+                           text=True).stderr
+    assert re.search(r"separate: resumed from the snapshot at ln t/t0 = [\d.]+ \(quasi-static\)", lines)
+    resumed = json.loads((b.directory / RESULT_FILE).read_text())
+    assert resumed["T_M_over_T0"] == whole["T_M_over_T0"]
+    assert resumed["stages"]["separate"]["steps"] == whole["stages"]["separate"]["steps"]
+    history = pd.read_csv(b.directory / "history_separate.csv")
+    # resumed 10 chunks in, the round-off of the restart's set-up grows through the ~140 chunks
+    # and the sliding that follow: measured 1.4e-6 (constant) and 4.4e-5 (linear, the kinetic
+    # energy as the brushes separate) of the history's largest values, the same on every repeat;
+    # had the resume dropped the contacts' history, 9.5e-3 and 6.5e-2
+    assert _most_apart(history, pd.read_csv(tmp_path / "whole" / "history_separate.csv")) < 2e-4
+    assert not list(b.directory.glob(".separate*"))
+
+
 @pytest.mark.parametrize("stage, previous", [("twist", "stretch"), ("separate", "twist")])
 def test_a_checkpoint_that_does_not_match_the_previous_stage_is_not_resumed_from(tmp_path, stage, previous):
     whole = _run(tmp_path, "whole", *HOLDS)

@@ -125,7 +125,9 @@ def snapshot_from_json(sim, data: dict) -> dict:
 
 class ConstantRate(LoadingSchedule):
     """ln(t / t_0) grows at ``loading_rate`` per L/c from t_0 until the brushes separate:
-    t = t_0 exp(rate time / (L/c)), the same resolution in ln t at every amplification."""
+    t = t_0 exp(rate time / (L/c)), the same resolution in ln t at every amplification.
+    Every ``numerics.checkpoint_time`` it writes a snapshot and a checkpoint naming it, so a
+    stopped separation resumes from there."""
 
     name = "constant"
 
@@ -144,13 +146,47 @@ class ConstantRate(LoadingSchedule):
         if row["sliding_fraction"] >= 0.5 and stage.t_half_sliding is None and self.phase == "quasi-static":
             stage.t_half_sliding = row["t"]
 
+    def started(self, stage, sim):
+        self.at = None  # the snapshot of the last checkpoint
+        self.half_sliding = None  # stage.t_half_sliding then
+
     def advance(self, stage, sim, row, speed):
         self.note_half_sliding(stage, row)
         if stage.separated(sim, row, speed):
             stage.t_M = row["t"]
             return True
         stage.check_cap(sim, row)
+        since = sim.engine.time - (self.ramp_time if self.at is None else self.at["time"])
+        if since / sim.beads.transit_time >= sim.config.numerics.checkpoint_time - 1e-9:
+            # a checkpoint every numerics.checkpoint_time: a snapshot, then the checkpoint naming it
+            earlier, self.half_sliding = self.at, stage.t_half_sliding
+            self.at = {**stage.snapshot(sim, f"ramp_{sim.engine.step}"),
+                       "ln_t": self.ln_tension(sim, sim.engine.time)}
+            stage.save_checkpoint(sim)
+            if earlier is not None:
+                stage.remove_snapshot(sim, earlier)
         return False
+
+    def checkpoint(self):
+        if self.at is None:
+            return None
+        return {"phase": self.phase, "rate": self.rate, "ramp_ln": self.ramp_ln, "ramp_time": self.ramp_time,
+                "t_half_sliding": self.half_sliding, "rested": snapshot_json(self.at)}
+
+    @staticmethod
+    def resume_note(data):
+        return f"from the snapshot at ln t/t0 = {data['rested']['ln_t']:.4g} ({data['phase']})"
+
+    def resume(self, stage, sim, data):
+        self.phase, self.rate, self.ramp_ln, self.ramp_time = data["phase"], data["rate"], data["ramp_ln"], \
+            data["ramp_time"]
+        self.at, self.half_sliding = snapshot_from_json(sim, data["rested"]), data["t_half_sliding"]
+        stage.restart_from(sim, self.at, "keep")  # the uninterrupted ramp went on from it
+        stage.t_half_sliding = self.half_sliding
+
+    def finish(self, stage, sim):
+        if self.at is not None:
+            stage.remove_snapshot(sim, self.at)
 
     def results(self):
         return {"probes": [], "quasi_static_start_ln_t": self.ramp_ln, "settles": []}
@@ -232,10 +268,6 @@ class Probe(ConstantRate):
         return {"phase": self.phase, "rate": self.rate, "ramp_ln": self.ramp_ln, "ramp_time": self.ramp_time,
                 "snapshots": [snapshot_json(s) for s in self.snapshots], "probes": self.probe_results,
                 "settles": self.settles, "rested": snapshot_json(self.snapshots[-1])}
-
-    @staticmethod
-    def resume_note(data):
-        return f"from the snapshot at ln t/t0 = {data['rested']['ln_t']:.4g} ({data['phase']})"
 
     def resume(self, stage, sim, data):
         self.phase, self.rate, self.ramp_ln, self.ramp_time = data["phase"], data["rate"], data["ramp_ln"], \

@@ -163,7 +163,7 @@ RANGES: dict[str, Range] = {
                                               "100 L/c at 0.1 writes 1,000 of them; 0: no dumps", zero=True),
     "numerics.hooke_overlap": Range(1e-5, 0.1, "physical: the measured overlaps are 9e-4 d after the twist and "
                                                "0.013 d at t_M; past 0.1 d beads are no spheres in contact"),
-    "numerics.checkpoint_time": Range(0.05, 1e6, "run time: a stopped twist loses up to this much, and a "
+    "numerics.checkpoint_time": Range(0.05, 1e6, "run time: a stopped twist or ramp loses up to this much, and a "
                                                  "checkpoint is written at most once a chunk (one restart file, 22 "
                                                  "MB at N = 100, replacing the last); 1e6 L/c is never"),
     "numerics.neighbor_skin": Range(0.001, 1, "run time: below 0.001 d the lists are rebuilt almost every step; "
