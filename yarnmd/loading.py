@@ -148,7 +148,6 @@ class ConstantRate(LoadingSchedule):
 
     def started(self, stage, sim):
         self.at = None  # the snapshot of the last checkpoint
-        self.half_sliding = None  # stage.t_half_sliding then
 
     def advance(self, stage, sim, row, speed):
         self.note_half_sliding(stage, row)
@@ -159,7 +158,7 @@ class ConstantRate(LoadingSchedule):
         since = sim.engine.time - (self.ramp_time if self.at is None else self.at["time"])
         if since / sim.beads.transit_time >= sim.config.numerics.checkpoint_time - 1e-9:
             # a checkpoint every numerics.checkpoint_time: a snapshot, then the checkpoint naming it
-            earlier, self.half_sliding = self.at, stage.t_half_sliding
+            earlier = self.at
             self.at = {**stage.snapshot(sim, f"ramp_{sim.engine.step}"),
                        "ln_t": self.ln_tension(sim, sim.engine.time)}
             stage.save_checkpoint(sim)
@@ -171,7 +170,7 @@ class ConstantRate(LoadingSchedule):
         if self.at is None:
             return None
         return {"phase": self.phase, "rate": self.rate, "ramp_ln": self.ramp_ln, "ramp_time": self.ramp_time,
-                "t_half_sliding": self.half_sliding, "rested": snapshot_json(self.at)}
+                "rested": snapshot_json(self.at)}
 
     @staticmethod
     def resume_note(data):
@@ -180,9 +179,8 @@ class ConstantRate(LoadingSchedule):
     def resume(self, stage, sim, data):
         self.phase, self.rate, self.ramp_ln, self.ramp_time = data["phase"], data["rate"], data["ramp_ln"], \
             data["ramp_time"]
-        self.at, self.half_sliding = snapshot_from_json(sim, data["rested"]), data["t_half_sliding"]
+        self.at = snapshot_from_json(sim, data["rested"])
         stage.restart_from(sim, self.at, "keep")  # the uninterrupted ramp went on from it
-        stage.t_half_sliding = self.half_sliding
 
     def finish(self, stage, sim):
         if self.at is not None:
@@ -274,9 +272,6 @@ class Probe(ConstantRate):
             data["ramp_time"]
         self.snapshots = [snapshot_from_json(sim, s) for s in data["snapshots"]]
         self.probe_results, self.settles = data["probes"], data["settles"]
-        missing = [s["path"].name for s in self.snapshots if not s["path"].is_file()]
-        if missing:
-            raise StageError(f"stage separate: the probe's snapshots {', '.join(missing)} are missing")
         # the uninterrupted probe went on from a snapshot it wrote, with the contacts' history
         # it had; it read the one it went back to
         stage.restart_from(sim, self.snapshots[-1], "keep" if self.phase == "probe" else None)

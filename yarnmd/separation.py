@@ -121,7 +121,7 @@ class ForceSeparation(Stage):
         return {"schedule": self.schedule.name,
                 "earlier_transits": self.earlier_transits + (at["time"] - self.start_time) / sim.beads.transit_time,
                 "earlier_steps": self.earlier_steps + at["step"] - self.start_step,
-                "history": self.history, "schedule_state": state}
+                "t_half_sliding": self.t_half_sliding, "history": self.history, "schedule_state": state}
 
     def resume_from(self, sim, checkpoint: dict) -> None:
         """Go on from ``checkpoint`` (:meth:`checkpoint_data`, as JSON): the stage's time, steps
@@ -129,6 +129,7 @@ class ForceSeparation(Stage):
         self.earlier_transits, self.earlier_steps = checkpoint["earlier_transits"], checkpoint["earlier_steps"]
         self.history = checkpoint["history"]
         self.schedule.resume(self, sim, checkpoint["schedule_state"])
+        self.t_half_sliding = checkpoint.get("t_half_sliding")  # restart_from set it to None
 
     def save_checkpoint(self, sim) -> None:
         """Write the checkpoint, to resume from the snapshot the schedule names."""
@@ -143,7 +144,11 @@ class ForceSeparation(Stage):
         def snapshot_of(data):
             if data.get("schedule") != self.schedule.name:
                 raise ValueError(f"it is a checkpoint of the {data.get('schedule')!r} schedule")
-            return data["schedule_state"]["rested"]["file"]
+            state = data["schedule_state"]
+            missing = [s["file"] for s in state.get("snapshots", []) if not (sim.directory / s["file"]).is_file()]
+            if missing:  # the probe's earlier snapshots, which it may go back to
+                raise ValueError(f"its snapshots {', '.join(missing)} are missing")
+            return state["rested"]["file"]
 
         data, self.resumed = self.checkpoint.read(snapshot_of)
         if data is not None:
