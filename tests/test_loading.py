@@ -16,6 +16,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from yarnmd.checkpoint import Checkpoint
 from yarnmd.config import load_config
 from yarnmd.loading import (HOLD_FIRST_STEP, PROBE_SNAPSHOT_SPACING, SCHEDULES, ConstantRate, Holds, LinearRamp,
                             Probe, loading_schedule)
@@ -49,7 +50,7 @@ class FakeEngine:
 
 def fake_sim(*overrides):
     return SimpleNamespace(config=load_config(overrides=list(overrides)), engine=FakeEngine(), broken_bonds=lambda: 0,
-                           directory=Path("."),
+                           directory=Path("."), state=SimpleNamespace(last_done=lambda: "twist"),
                            beads=SimpleNamespace(stretching_tension=1.0, transit_time=TRANSIT,
                                                  sound_speed=LENGTH / TRANSIT),
                            geometry=SimpleNamespace(fibre_diameter=1.0, length=LENGTH, n_fibres=N_FIBRES))
@@ -67,6 +68,7 @@ class FakeStage(ForceSeparation):
 
     def setup(self, sim):
         Stage.setup(self, sim)
+        self.checkpoint = Checkpoint(sim, self.name)  # only its clock: save_checkpoint below writes nothing
         self.last_slips, self.last_time = np.zeros(N_FIBRES), sim.engine.time
         self.earlier_transits, self.earlier_steps, self.fresh = 0.0, 0, False
         self.t_half_sliding = self.t_M = None
@@ -84,7 +86,7 @@ class FakeStage(ForceSeparation):
     def remove_snapshot(self, sim, snap):
         pass
 
-    def save_checkpoint(self, sim):
+    def save_checkpoint(self, sim, replaces=()):
         self.checkpoints.append(json.loads(json.dumps(self.checkpoint_data(sim))))  # as a new process reads it
 
     def restart_from(self, sim, snap, contact_history=None):
@@ -280,33 +282,62 @@ def test_each_hold_after_one_that_slid_starts_from_the_last_rested_state():
         assert np.all(snap["last_slips"] == 0.0)  # a yarn at rest has not slipped
 
 
+def _hold_starts(stage):
+    """The checkpoints written at the start of a hold (the others are a hold's own)."""
+    return [c for c in stage.checkpoints if "back_to" not in c["schedule_state"]]
+
+
 def test_each_hold_starts_with_a_checkpoint_naming_the_last_rested_state():
     stage, _ = separate(Holds(), CapacityYarn(3.0))
     holds = stage.schedule.results()["holds"]
-    assert len(stage.checkpoints) == len(holds) - 1  # one at the start of every hold after the first
-    for i, checkpoint in enumerate(stage.checkpoints):
+    starts = _hold_starts(stage)
+    assert len(starts) == len(holds) - 1  # one at the start of every hold after the first
+    for i, checkpoint in enumerate(starts):
         state = checkpoint["schedule_state"]
         rested = max([0.0] + [h["ln_t"] for h in holds[:i + 1] if h["outcome"] == "rests"])
         assert state["holds"] == holds[:i + 1] and state["lo"] == pytest.approx(rested)
         assert state["target"] == holds[i + 1]["ln_t"]
+        assert state["rested"]["ln_t_now"] == pytest.approx(rested)
     rows = [len(c["history"]) for c in stage.checkpoints]
     assert rows == sorted(rows) and rows[-1] < len(stage.history)
 
 
-@pytest.mark.parametrize("after", [1, 4, 9])
-def test_holds_resumed_from_a_checkpoint_in_a_new_process_end_as_the_uninterrupted_holds(after):
-    whole, _ = separate(Holds(), CapacityYarn(3.0))
-    checkpoint = whole.checkpoints[after - 1]  # written at the start of hold after + 1
-    sim = fake_sim()
+def test_a_hold_writes_its_own_checkpoint_every_checkpoint_time_naming_the_rest_a_slide_goes_back_to():
+    stage, _ = separate(Holds(), CapacityYarn(3.0), "protocol.hold_time=40", "numerics.checkpoint_time=10")
+    holds = stage.schedule.results()["holds"]
+    within = [c["schedule_state"] for c in stage.checkpoints if "back_to" in c["schedule_state"]]
+    # every hold that ran its 40 L/c wrote one 10, 20 and 30 L/c in; one that slid early, fewer
+    assert len(within) == sum(min(3, math.ceil(h["transits"] / 10 - 1e-9) - 1) for h in holds)
+    for state in within:
+        into = (state["rested"]["time"] - state["ramp_time"]) / TRANSIT
+        assert min(abs(into - k) for k in (10, 20, 30)) < 1e-9
+        hold = holds[len(state["holds"])]  # the hold it was written in
+        assert state["target"] == hold["ln_t"] and state["back_to"]["ln_t_now"] == pytest.approx(state["lo"])
+        assert state["lo"] == pytest.approx(hold["from_ln_t"])
+        # the slips at the marks passed: the ramp's end at 10 L/c, the half at 20, 3/4 at 30
+        assert sorted(float(m) for m in state["marks"]) == [0.25, 0.5, 0.75][:round(into / 10)]
+
+
+def _resume(checkpoint, *overrides):
+    """A new FakeStage resumed from ``checkpoint`` and run to its end, as a new process would."""
+    sim = fake_sim(*overrides)
     stage = FakeStage(Holds(), CapacityYarn(3.0))
-    Stage.setup(stage, sim)
-    stage.last_slips, stage.last_time, stage.fresh, stage.t_half_sliding, stage.t_M = np.zeros(N_FIBRES), 0.0, \
-        False, None, None
-    stage.schedule.begin(sim)
+    FakeStage.setup(stage, sim)
     stage.resume_from(sim, checkpoint)
-    assert len(stage.history) == len(whole.checkpoints[after - 1]["history"])
+    assert len(stage.history) == len(checkpoint["history"])
     while not stage.advance(sim):
         pass
+    return stage
+
+
+@pytest.mark.parametrize("where, k", [("start", 1), ("start", 4), ("start", 9), ("within", 1), ("within", 6),
+                                      ("within", 14)])
+def test_holds_resumed_from_a_checkpoint_in_a_new_process_end_as_the_uninterrupted_holds(where, k):
+    """From the k-th checkpoint at a hold's start, or the k-th of a hold's own."""
+    overrides = ["protocol.hold_time=40", "numerics.checkpoint_time=10"]
+    whole, _ = separate(Holds(), CapacityYarn(3.0), *overrides)
+    checkpoints = [c for c in whole.checkpoints if ("back_to" in c["schedule_state"]) == (where == "within")]
+    stage = _resume(checkpoints[k - 1], *overrides)
     assert stage.schedule.results() == whole.schedule.results()
     assert stage.t_M == whole.t_M and stage.history == json.loads(json.dumps(whole.history))
 

@@ -187,33 +187,39 @@ HOLDS = ["protocol.twist_turns=1", "protocol.loading_schedule=holds", "protocol.
          "numerics.contact_history=keep"]
 
 
-@pytest.mark.parametrize("history", ["keep", "reset"])
-def test_holds_killed_mid_separation_resume_from_the_last_rest_and_end_as_the_uninterrupted_run(tmp_path, history):
-    """The holds write a checkpoint at the start of every hold; a run killed during a later hold
-    goes on from it, not from the twist, and ends on the uninterrupted run's holds and t_M."""
+@pytest.mark.parametrize("history, where", [("keep", "start"), ("reset", "start"), ("reset", "within")])
+def test_holds_killed_mid_separation_resume_from_their_last_checkpoint_and_end_as_the_uninterrupted_run(
+        tmp_path, history, where):
+    """The holds write a checkpoint at the start of every hold, and every checkpoint_time within
+    one; a run killed during a later hold goes on from the last, not from the twist, and ends
+    on the uninterrupted run's holds and t_M."""
     holds = HOLDS[:-1] + [f"numerics.contact_history={history}"]
+    if where == "within":  # holds of 10 L/c: checkpoints at 2, 4, 6 and 8 L/c into each
+        holds.append("numerics.checkpoint_time=2")
     whole = _run(tmp_path, "whole", *holds)
     b = build(load_config(overrides=TINY + holds), tmp_path / "killed")
     proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint = b.directory / CHECKPOINT_FILE
 
-    def two_holds_the_last_rested():  # the next hold goes on from a rest: the history is kept
+    def ready():  # the next hold goes on from a rest (the history is kept); within: past its start
         state = json.loads(checkpoint.read_text())["schedule_state"]
-        return len(state["holds"]) >= 2 and state["holds"][-1]["outcome"] == "rests"
+        return len(state["holds"]) >= 2 and state["holds"][-1]["outcome"] == "rests" and \
+            ("back_to" in state) == (where == "within")
 
-    _kill_when(proc, two_holds_the_last_rested, "it could be killed")
+    _kill_when(proc, ready, "it could be killed")
     done = len(json.loads(checkpoint.read_text())["schedule_state"]["holds"])
     lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
                            text=True).stderr
-    assert f"separate: resumed after {done} holds" in lines
+    assert f"separate: resumed after {done} holds, {dict(start='from the rest', within='within the hold')[where]}" \
+        in lines
     resumed = json.loads((b.directory / RESULT_FILE).read_text())
     sep, ref = resumed["stages"]["separate"], whole["stages"]["separate"]
     assert len(ref["holds"]) > done + 1  # it was killed with holds to go
     # the same holds, bracket, t_M and steps to all digits; the slips to round-off, as LAMMPS's
     # set-up of the restart sums the forces in another order: measured 1.1e-8 of the history's
     # largest values with keep and with reset (whose resume keeps the history the holds went on
-    # with); 8.2e-3 with reset had the resume dropped it
+    # with), 1.7e-7 within a hold; 8.2e-3 (start) and 8.4e-4 (within) had the resume dropped it
     assert [(h["ln_t"], h["outcome"]) for h in sep["holds"]] == [(h["ln_t"], h["outcome"]) for h in ref["holds"]]
     assert sep["holds_bracket_ln_t"] == ref["holds_bracket_ln_t"] and sep["steps"] == ref["steps"]
     assert resumed["T_M_over_T0"] == whole["T_M_over_T0"]
@@ -222,6 +228,9 @@ def test_holds_killed_mid_separation_resume_from_the_last_rest_and_end_as_the_un
     assert _most_apart(history, reference) < RESUME_ROUND_OFF
     assert _most_apart(pd.DataFrame(sep["holds"]), pd.DataFrame(ref["holds"])) < RESUME_ROUND_OFF
     assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
+    if where == "within":  # the hold's own checkpoints moved nothing: the run without them
+        never = _run(tmp_path, "never", *holds[:-1])
+        assert never["T_M_over_T0"] == whole["T_M_over_T0"] and never["stages"]["separate"]["holds"] == ref["holds"]
 
 
 @pytest.mark.parametrize("phase", ["probe", "settle"])
@@ -306,6 +315,26 @@ def test_a_checkpoint_that_does_not_match_the_previous_stage_is_not_resumed_from
     again = json.loads((folder / RESULT_FILE).read_text())
     assert again["theta"] == whole["theta"]
     assert again["stages"]["separate"]["holds"] == whole["stages"]["separate"]["holds"]
+
+
+def test_a_probe_checkpoint_with_a_snapshot_missing_is_not_resumed_from(twisted_runs, tmp_path):
+    """A probe may go back to any of its snapshots: a checkpoint one of them is gone from is
+    named in one line and the separation starts over from the twist, ending as the whole run."""
+    whole = twisted_runs["frozen"]
+    b = build(load_config(overrides=TINY + ["protocol.twist_turns=1"]), tmp_path / "killed")
+    proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = b.directory / CHECKPOINT_FILE
+    _kill_when(proc, lambda: len(json.loads(checkpoint.read_text())["schedule_state"]["snapshots"]) >= 3,
+               "three probe snapshots")
+    (b.directory / ".separate_probe_1.restart").unlink()
+    lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
+                           text=True).stderr
+    assert "separate: not resumed from .separate_checkpoint.json (its snapshot .separate_probe_1.restart is " \
+           "missing); starting over from the twist" in lines
+    resumed = json.loads((b.directory / RESULT_FILE).read_text())
+    assert resumed["T_M_over_T0"] == pytest.approx(whole["T_M_over_T0"], rel=1e-9)
+    assert resumed["stages"]["separate"]["probes"] == whole["stages"]["separate"]["probes"]
 
 
 def _tangential_forces(engine):

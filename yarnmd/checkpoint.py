@@ -17,7 +17,7 @@ stage's path.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from .files import atomic_write_json
@@ -35,35 +35,58 @@ class Checkpoint:
         self.path = sim.directory / f".{stage}_checkpoint.json"
         self.previous = sim.directory / f"{sim.state.last_done()}.restart"
         self.previous_sha256 = None  # computed once, at the first use
+        self._hashes: dict[tuple, str] = {}  # (snapshot, size, mtime) -> sha256
 
     def snapshot_path(self, name: str) -> Path:
         return self.sim.directory / f".{self.stage}_{name}.restart"
 
-    def checks(self, snapshot: str) -> dict:
-        """What a checkpoint must match: the config hash and the two restart files' sha256."""
+    def due(self, since: float) -> bool:
+        """Has numerics.checkpoint_time (L/c) run since the time ``since`` (s)?"""
+        sim = self.sim
+        return (sim.engine.time - since) / sim.beads.transit_time >= sim.config.numerics.checkpoint_time - 1e-9
+
+    def checks(self, snapshots: list[str]) -> dict:
+        """What a checkpoint must match: the config hash and the sha256 of the previous stage's
+        restart file and of each snapshot (a snapshot is hashed once: it does not change)."""
         if self.previous_sha256 is None:
             self.previous_sha256 = sha256(self.previous)
         return {"config_hash": self.sim.state.data.get("config_hash"), self.previous.name: self.previous_sha256,
-                snapshot: sha256(self.sim.directory / snapshot)}
+                **{name: self._sha256(name) for name in snapshots}}
 
-    def save(self, data: dict, snapshot: str) -> None:
-        """Write ``data`` (JSON), the stage's state at the snapshot file ``snapshot`` (a name in
-        the run folder), with its checks; rank 0, atomically."""
-        if self.sim.engine.is_root:
-            atomic_write_json(self.path, {"yarnmd_checkpoint": VERSION, **data, "checks": self.checks(snapshot)})
+    def _sha256(self, name: str) -> str:
+        path = self.sim.directory / name
+        stat = path.stat()
+        key = (name, stat.st_size, stat.st_mtime_ns)
+        if key not in self._hashes:
+            self._hashes[key] = sha256(path)
+        return self._hashes[key]
 
-    def read(self, snapshot_of: Callable[[dict], str]) -> tuple[dict | None, str | None]:
+    def save(self, data: dict, snapshots: list[str], replaces: Iterable[Path | None] = ()) -> None:
+        """Write ``data`` (JSON), the stage's state at the snapshot files ``snapshots`` (names in
+        the run folder: the one it resumes from first, then any it may go back to), with their
+        checks; rank 0, atomically. Then remove the snapshots in ``replaces`` that it does not
+        name: only once a checkpoint names the new ones, so a stop never finds none."""
+        if not self.sim.engine.is_root:
+            return
+        atomic_write_json(self.path, {"yarnmd_checkpoint": VERSION, **data, "checks": self.checks(snapshots)})
+        for old in replaces:
+            if old is not None and old.name not in snapshots:
+                old.unlink(missing_ok=True)
+
+    def read(self, snapshots_of: Callable[[dict], list[str]]) -> tuple[dict | None, str | None]:
         """The checkpoint a stopped run of the stage left, if it is whole and matches, and a line
-        saying what happened (None when there was none). ``snapshot_of(data)`` names the
-        checkpoint's snapshot, or raises ValueError/KeyError if ``data`` is not the stage's."""
+        saying what happened (None when there was none). ``snapshots_of(data)`` names the
+        checkpoint's snapshots, or raises ValueError/KeyError if ``data`` is not the stage's."""
         if not self.path.is_file():
             return None, None
         try:
             data = read_json_object(self.path)
-            snapshot = snapshot_of(data)
-            if not (self.sim.directory / snapshot).is_file():
-                raise ValueError(f"its snapshot {snapshot} is missing")
-            differ = [name for name, value in self.checks(snapshot).items() if data["checks"].get(name) != value]
+            snapshots = snapshots_of(data)
+            missing = [name for name in snapshots if not (self.sim.directory / name).is_file()]
+            if missing:
+                raise ValueError(f"its snapshot{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
+                                 f"{'are' if len(missing) > 1 else 'is'} missing")
+            differ = [name for name, value in self.checks(snapshots).items() if data["checks"].get(name) != value]
             if differ:
                 raise ValueError(f"{', '.join(differ)} differ from what it recorded")
         except (RunFolderError, ValueError, KeyError, TypeError, AttributeError, OSError) as exc:

@@ -282,10 +282,11 @@ class Numerics(Section):
     neighbor_skin: float = _param(0.1, "neighbour-list skin; LAMMPS rebuilds the lists when a bead has moved "
                                   "half of it (a numerical knob: it moves no force, only the cost)", "d",
                                   _between(0.0, 1.0, hi_open=False))
-    checkpoint_time: float = _param(10.0, "the twist (by forces) and a constant or linear ramp write a "
-                                    "checkpoint (a restart file and .<stage>_checkpoint.json) every this long, so "
-                                    "a stopped stage resumes from the last one (the probe and the holds write one "
-                                    "at each of their snapshots)", "L/c", _between(0.0, float("inf")))
+    checkpoint_time: float = _param(10.0, "the twist (by forces), a constant or linear ramp and each hold "
+                                    "write a checkpoint (a restart file and .<stage>_checkpoint.json) every this "
+                                    "long, so a stopped stage resumes from the last one (the probe writes one at "
+                                    "each of its snapshots, the holds at each hold's start too)", "L/c",
+                                    _between(0.0, float("inf")))
     contact_history: str = _param("reset", "the contacts' tangential (Mindlin) history where a run reads a restart "
                                   "file (each stage's start, each return to a snapshot): 'reset': set to zero, as "
                                   "runs before this option did (but where LAMMPS's fix names agreed by chance); "

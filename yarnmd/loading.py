@@ -22,8 +22,9 @@ On the default yarn (N = 20, L/R = 40, 2 turns) the holds bracket ln(t_M / t_0) 
 
 A schedule talks to its stage through: ``stage.separated(sim, row, speed[, factor])``,
 ``stage.check_cap(sim, row)``, ``stage.snapshot(sim, name)``, ``stage.restart_from(sim, snap)``,
-``stage.remove_snapshot(sim, snap)``, ``stage.save_checkpoint(sim)`` (the probe and the holds,
-which resume from their last snapshot: :meth:`LoadingSchedule.checkpoint`),
+``stage.remove_snapshot(sim, snap)``, ``stage.save_checkpoint(sim, replaces)`` (every schedule
+resumes from its last snapshot: :meth:`LoadingSchedule.checkpoint`; the checkpoint written, the
+snapshots it replaces are removed), ``stage.checkpoint.due(since)``,
 ``stage.last_slips`` (m, per fibre) and the results
 ``stage.t_M`` and ``stage.t_half_sliding`` (N). It defines the LAMMPS variable
 ``extra_tension`` (t - t_0, N) and gives the same tension in Python, :meth:`ln_tension`.
@@ -105,6 +106,12 @@ class LoadingSchedule:
         raise NotImplementedError
 
     @staticmethod
+    def checkpoint_files(data: dict) -> list[str]:
+        """The snapshot files the checkpoint ``data`` needs: the one it resumes from
+        (``data["rested"]``) first, then any it may go back to."""
+        return [data["rested"]["file"]]
+
+    @staticmethod
     def resume_note(data: dict) -> str:
         """Where a separation resumed from the checkpoint ``data`` goes on, for its user."""
         return ""
@@ -155,15 +162,12 @@ class ConstantRate(LoadingSchedule):
             stage.t_M = row["t"]
             return True
         stage.check_cap(sim, row)
-        since = sim.engine.time - (self.ramp_time if self.at is None else self.at["time"])
-        if since / sim.beads.transit_time >= sim.config.numerics.checkpoint_time - 1e-9:
+        if stage.checkpoint.due(self.ramp_time if self.at is None else self.at["time"]):
             # a checkpoint every numerics.checkpoint_time: a snapshot, then the checkpoint naming it
             earlier = self.at
             self.at = {**stage.snapshot(sim, f"ramp_{sim.engine.step}"),
                        "ln_t": self.ln_tension(sim, sim.engine.time)}
-            stage.save_checkpoint(sim)
-            if earlier is not None:
-                stage.remove_snapshot(sim, earlier)
+            stage.save_checkpoint(sim, replaces=[earlier])
         return False
 
     def checkpoint(self):
@@ -267,6 +271,10 @@ class Probe(ConstantRate):
                 "snapshots": [snapshot_json(s) for s in self.snapshots], "probes": self.probe_results,
                 "settles": self.settles, "rested": snapshot_json(self.snapshots[-1])}
 
+    @staticmethod
+    def checkpoint_files(data):
+        return list(dict.fromkeys([data["rested"]["file"]] + [s["file"] for s in data["snapshots"]]))
+
     def resume(self, stage, sim, data):
         self.phase, self.rate, self.ramp_ln, self.ramp_time = data["phase"], data["rate"], data["ramp_ln"], \
             data["ramp_time"]
@@ -338,9 +346,7 @@ class Probe(ConstantRate):
         self.snapshots = [s for s in self.snapshots if s["ln_t"] <= snap["ln_t"]]
         stage.restart_from(sim, snap)
         self.settle_start, self.rest_chunks = sim.engine.time, 0
-        stage.save_checkpoint(sim)
-        for s in later:  # once the checkpoint no longer names them
-            stage.remove_snapshot(sim, s)
+        stage.save_checkpoint(sim, replaces=later)
 
     def finish(self, stage, sim):
         for snap in self.snapshots:
@@ -410,9 +416,11 @@ class Holds(LoadingSchedule):
     from where it rested (the yarn has seen only tensions under which it rests); after one
     that slid, the run restarts from the restart file of the last rested state. Each hold
     starts by writing a checkpoint (:meth:`checkpoint`: the holds so far and that restart
-    file), so a separation stopped during a hold resumes at its start, from that file, not
-    from the twist: with the contacts' history kept if the hold went on from a rest, as the
-    uninterrupted holds did, and as after a slide otherwise. Then
+    file), and every ``numerics.checkpoint_time`` within it one of its own (a snapshot, its
+    marks, and the rest a slide goes back to), so a separation stopped during a hold resumes
+    from the last of them, not from the twist: from the hold's own snapshot with the
+    contacts' history kept; from its start with the history kept if the hold went on from a
+    rest, as the uninterrupted holds did, and as after a slide otherwise. Then
     t_M = t_0 exp((lo + hi) / 2), within [t_0 e^lo, t_0 e^hi]: result.json gives the bracket
     (``holds_bracket_ln_t``) and every hold. The history's sliding_fraction is, with no
     loading (creep speed 0), the fraction of fibres slipping forward at all; the holds decide
@@ -440,6 +448,7 @@ class Holds(LoadingSchedule):
         """The next hold: from ln t = lo at ``time`` (s) to ``target``."""
         self.ramp_ln, self.target, self.ramp_time = self.lo, target, time
         self.marks: dict[float, np.ndarray] = {}  # the slips at 1/4 (ramp end), 1/2 and 3/4 of the hold
+        self.within = None  # the snapshot of the hold's own last checkpoint
 
     def started(self, stage, sim):
         self.rest_here(stage, sim)  # the last state that rested: t_0, as the twist left it
@@ -450,18 +459,38 @@ class Holds(LoadingSchedule):
         self.rested, self.rested_broken = stage.snapshot(sim, f"hold_{len(self.holds)}"), sim.broken_bonds()
 
     def checkpoint(self):
-        """The holds so far, the bracket, the next target and the rested state it starts from."""
-        return {"holds": self.holds, "lo": self.lo, "hi": self.hi, "hi_from": self.hi_from, "step_ln": self.step_ln,
+        """The holds so far, the bracket, the hold now and the state it resumes from
+        (``rested``): the rest the hold started from, or, once the hold has written a checkpoint
+        of its own, that snapshot, with the rest a slide goes back to (``back_to``) and the slips
+        at the hold's marks so far."""
+        data = {"holds": self.holds, "lo": self.lo, "hi": self.hi, "hi_from": self.hi_from, "step_ln": self.step_ln,
                 "target": self.target, "ramp_time": self.ramp_time,
                 "rested_broken": self.rested_broken, "rested": snapshot_json(self.rested)}
+        if self.within is not None:
+            data.update(rested=snapshot_json(self.within), back_to=snapshot_json(self.rested),
+                        marks={repr(m): slips.tolist() for m, slips in self.marks.items()})
+        return data
+
+    @staticmethod
+    def checkpoint_files(data):
+        return [data["rested"]["file"]] + ([data["back_to"]["file"]] if "back_to" in data else [])
 
     @staticmethod
     def resume_note(data):
-        return f"after {len(data['holds'])} holds, from the rest at ln t/t0 = {data['lo']:.4g}"
+        where = (f"within the hold at ln t/t0 = {data['target']:.4g}" if "back_to" in data
+                 else f"from the rest at ln t/t0 = {data['lo']:.4g}")
+        return f"after {len(data['holds'])} holds, {where}"
 
     def resume(self, stage, sim, data):
         self.holds, self.lo, self.hi, self.hi_from = data["holds"], data["lo"], data["hi"], data["hi_from"]
         self.step_ln, self.rested_broken = data["step_ln"], data["rested_broken"]
+        if "back_to" in data:  # stopped within a hold, after its own checkpoint: the hold goes on from that
+            self.rested = snapshot_from_json(sim, data["back_to"])
+            self.start_hold(data["target"], data["ramp_time"])
+            self.within = snapshot_from_json(sim, data["rested"])
+            self.marks = {float(m): np.array(slips, dtype=float) for m, slips in data["marks"].items()}
+            stage.restart_from(sim, self.within, "keep")  # the uninterrupted hold went on from it
+            return
         self.rested = snapshot_from_json(sim, data["rested"])
         self.start_hold(data["target"], data["ramp_time"])
         # after a rest the uninterrupted holds went on from it with the contacts' history they had
@@ -504,6 +533,10 @@ class Holds(LoadingSchedule):
         broke = row["broken_bonds"] > self.rested_broken  # fibres broke: the yarn failed, at once
         slid = run >= 0.5 or pulled_out or broke
         if not slid and held < self.hold_time:
+            if stage.checkpoint.due(self.ramp_time if self.within is None else self.within["time"]):
+                # the hold's own checkpoint: a hold stopped now loses at most checkpoint_time
+                earlier, self.within = self.within, stage.snapshot(sim, f"hold_{len(self.holds)}_at_{sim.engine.step}")
+                stage.save_checkpoint(sim, replaces=[earlier])
             return False
         slid = slid or moving >= 0.5
         self.holds.append({"ln_t": self.target, "from_ln_t": self.ramp_ln,
@@ -535,7 +568,7 @@ class Holds(LoadingSchedule):
             target = min(self.lo + self.step_ln, cap)
         else:  # bisect; once close, load hi again from the largest rest, to confirm its slide
             target = self.hi if close else 0.5 * (self.lo + self.hi)
-        earlier = self.rested
+        earlier, within = self.rested, self.within
         if slid:  # back to the last state that rested
             self.start_hold(target, self.rested["time"])
             stage.restart_from(sim, self.rested)
@@ -543,9 +576,7 @@ class Holds(LoadingSchedule):
             self.rest_here(stage, sim)
             self.start_hold(target, sim.engine.time)
             self.set_tension(sim)
-        stage.save_checkpoint(sim)
-        if self.rested is not earlier:
-            stage.remove_snapshot(sim, earlier)  # the checkpoint names the new one
+        stage.save_checkpoint(sim, replaces=[earlier, within])  # the checkpoint names the new rest
         return False
 
     def finish(self, stage, sim):

@@ -131,26 +131,24 @@ class ForceSeparation(Stage):
         self.schedule.resume(self, sim, checkpoint["schedule_state"])
         self.t_half_sliding = checkpoint.get("t_half_sliding")  # restart_from set it to None
 
-    def save_checkpoint(self, sim) -> None:
-        """Write the checkpoint, to resume from the snapshot the schedule names."""
+    def save_checkpoint(self, sim, replaces: list[dict | None] = ()) -> None:
+        """Write the checkpoint, to resume from the snapshots the schedule names; then remove the
+        snapshots in ``replaces`` that it no longer names."""
         data = self.checkpoint_data(sim)
         if data is not None:
-            self.checkpoint.save(data, data["schedule_state"]["rested"]["file"])
+            self.checkpoint.save(data, self.schedule.checkpoint_files(data["schedule_state"]),
+                                 replaces=[snap["path"] for snap in replaces if snap is not None])
 
     def read_checkpoint(self, sim) -> dict | None:
         """The checkpoint a stopped run of this separation left, if it is whole and matches this
-        folder (its config, the twist's restart and its snapshot); else None: the separation
+        folder (its config, the twist's restart and its snapshots); else None: the separation
         starts over from the twist, as it would without one. Sets ``self.resumed``."""
-        def snapshot_of(data):
+        def snapshots_of(data):
             if data.get("schedule") != self.schedule.name:
                 raise ValueError(f"it is a checkpoint of the {data.get('schedule')!r} schedule")
-            state = data["schedule_state"]
-            missing = [s["file"] for s in state.get("snapshots", []) if not (sim.directory / s["file"]).is_file()]
-            if missing:  # the probe's earlier snapshots, which it may go back to
-                raise ValueError(f"its snapshots {', '.join(missing)} are missing")
-            return state["rested"]["file"]
+            return self.schedule.checkpoint_files(data["schedule_state"])
 
-        data, self.resumed = self.checkpoint.read(snapshot_of)
+        data, self.resumed = self.checkpoint.read(snapshots_of)
         if data is not None:
             self.resumed = (f"separate: resumed {self.schedule.resume_note(data['schedule_state'])}, "
                             f"{data['earlier_transits']:.4g} L/c in")

@@ -220,7 +220,7 @@ class Twist(Stage):
         self.checkpoint_at, self.snapshot = sim.engine.time, None  # the last checkpoint's time and file
         checkpoint = self.resumed = None
         if not self.clamped:  # turning clamps (fix move) do not resume: that twist starts over
-            checkpoint, self.resumed = self.checkpoint.read(lambda data: data["snapshot"])
+            checkpoint, self.resumed = self.checkpoint.read(lambda data: [data["snapshot"]])
         if checkpoint is None:
             self.apply_fixes(sim)
         else:
@@ -246,9 +246,7 @@ class Twist(Stage):
         sim.engine.command(f"write_restart {sim.engine.quoted(snapshot)}")
         self.checkpoint.save({"snapshot": snapshot.name, "start_time": self.start_time, "start_step": self.start_step,
                               "locked": self.locked, "lock_time": self.lock_time, "history": self.history},
-                             snapshot.name)
-        if self.snapshot is not None and sim.engine.is_root:
-            self.snapshot.unlink(missing_ok=True)  # the checkpoint names the new one
+                             [snapshot.name], replaces=[self.snapshot])
         self.snapshot, self.checkpoint_at = snapshot, sim.engine.time
 
     def resume_from(self, sim, data: dict) -> None:
@@ -341,8 +339,7 @@ class Twist(Stage):
     def checkpoint_now(self, sim) -> None:
         """Save a checkpoint once numerics.checkpoint_time L/c have run since the last one (or
         since the stage's start): a stopped twist then loses at most that much."""
-        if not self.clamped and (sim.engine.time - self.checkpoint_at) / sim.beads.transit_time >= \
-                sim.config.numerics.checkpoint_time - 1e-9:
+        if not self.clamped and self.checkpoint.due(self.checkpoint_at):
             self.save_checkpoint(sim)
 
     def teardown(self, sim):
