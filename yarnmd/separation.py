@@ -15,6 +15,8 @@ mass of the other brush, since the separation started (:func:`fibre_slips`).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from . import model
@@ -131,7 +133,7 @@ class ForceSeparation(Stage):
         self.schedule.resume(self, sim, checkpoint["schedule_state"])
         self.t_half_sliding = checkpoint.get("t_half_sliding")  # restart_from set it to None
 
-    def save_checkpoint(self, sim, replaces: list[dict | None] = ()) -> None:
+    def save_checkpoint(self, sim, replaces: Iterable[dict | None] = ()) -> None:
         """Write the checkpoint, to resume from the snapshots the schedule names; then remove the
         snapshots in ``replaces`` that it no longer names."""
         data = self.checkpoint_data(sim)
