@@ -223,7 +223,7 @@ def test_every_committed_config_and_sweep_point_still_validates_and_is_a_sane_ru
     most = max(estimate(cfg).beads for cfg in configs.values())
     for cfg in configs.values():
         check_sane(cfg)
-    # the project's largest runs sit far inside the limits: 100,700 beads and 7.4 h on one rank
-    # (estimated), the N = 100 point of sweep_fig2c_preset.toml
+    # the project's largest runs sit far inside the limits: 100,700 beads and 9.0 h on one rank
+    # (estimated), the N = 100 point at 3.4 turns of sweep_fig2c_preset.toml
     assert most == 100700 and most < MAX_BEADS / 1e4
-    assert 7 * 3600 < longest < 8 * 3600 and longest < MAX_RUN_SECONDS / 1000
+    assert 8.5 * 3600 < longest < 9.5 * 3600 and longest < MAX_RUN_SECONDS / 900  # a year: 977 times it
