@@ -561,6 +561,26 @@ def test_a_piped_run_prints_the_time_tension_steps_and_eta_every_interval(twiste
     assert all(" L/c, step " in line and " steps/s" in line and ", ETA " in line for line in during), during[:3]
 
 
+def test_a_piped_holds_run_says_which_hold_it_is_in_what_moves_and_the_bracket_so_far(tmp_path, monkeypatch,
+                                                                                      capsys):
+    """Under the holds the history's sliding_fraction (any slip forward) is near 1 in a yarn at
+    rest, so the line shows the hold, the fraction of fibres that moved in it, and the bracket."""
+    monkeypatch.setattr("yarnmd.progress.LINE_INTERVAL", 0.0)
+    folder = build(load_config(overrides=TINY + HOLDS), tmp_path / "holds").directory
+    capsys.readouterr()
+    result = run(folder)
+    lines = [line for line in capsys.readouterr().err.splitlines()
+             if line.startswith("yarnmd run: separate: ") and " of about " in line]
+    history = pd.read_csv(folder / "history_separate.csv")
+    assert len(lines) == len(history)
+    for line, (_, row) in zip(lines, history.iterrows()):
+        assert f"hold at ln t/t0 {row['hold_ln_t']:.3g}, moving {row['moved_fraction']:.3g}, holds done " in line
+        assert "sliding" not in line
+    sep = result["stages"]["separate"]
+    lo, hi = sep["holds_bracket_ln_t"]
+    assert f"holds done {len(sep['holds'])}, rested up to ln t/t0 {lo:.3g}, slid at ln t/t0 {hi:.3g}" in lines[-1]
+
+
 #: A fig. 2(c) point at large H (N = 20, L/R = 60, mu_m = 1, 3.02 turns: H = 6.3), as issue 24 ran it.
 FIG2C_POINT = ["yarn.n_fibres=20", "yarn.length_over_radius=60", "material.friction=1.0", "protocol.twist_turns=3.02",
                "numerics.dump_interval=0"]

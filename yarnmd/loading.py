@@ -105,6 +105,10 @@ class LoadingSchedule:
         the stage's fixes, in place of :meth:`started`)."""
         raise NotImplementedError
 
+    def progress(self, row: dict) -> dict:
+        """What the progress line shows of the loading, from the last history row."""
+        return {"sliding": row["sliding_fraction"]}
+
     @staticmethod
     def checkpoint_files(data: dict) -> list[str]:
         """The snapshot files the checkpoint ``data`` needs: the one it resumes from
@@ -474,6 +478,14 @@ class Holds(LoadingSchedule):
     @staticmethod
     def checkpoint_files(data):
         return [data["rested"]["file"]] + ([data["back_to"]["file"]] if "back_to" in data else [])
+
+    def progress(self, row):
+        """The row's hold and the fraction of fibres that moved in it (the history's
+        sliding_fraction, any slip forward, is near 1 in a yarn at rest), the holds done, and
+        the bracket so far."""
+        out = {"hold at ln t/t0": row["hold_ln_t"], "moving": row["moved_fraction"], "holds done": len(self.holds),
+               "rested up to ln t/t0": self.lo}
+        return out if self.hi is None else {**out, "slid at ln t/t0": self.hi}
 
     @staticmethod
     def resume_note(data):

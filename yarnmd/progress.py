@@ -6,6 +6,7 @@ one a minute while it runs, and one when it ends::
 
     yarnmd run: stretch: started, about 5 L/c
     yarnmd run: separate: 12.3 of about 40 L/c, step 52,000, 3,100 steps/s, t/t0 31.2, ETA 2 min
+    yarnmd run: separate: 95 of about 300 L/c, ..., t/t0 38.5, hold at ln t/t0 3.65, moving 0, holds done 2, ...
     yarnmd run: stretch: done, 5.2 L/c in 4 s (5,500 steps)
 
 On several MPI ranks only rank 0 reports; the launcher passes its lines on at once.

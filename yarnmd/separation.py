@@ -214,7 +214,7 @@ class ForceSeparation(Stage):
     def progress(self, sim):
         if not self.history:
             return {}
-        return {"t/t0": self.history[-1]["t_over_t0"], "sliding": self.history[-1]["sliding_fraction"]}
+        return {"t/t0": self.history[-1]["t_over_t0"], **self.schedule.progress(self.history[-1])}
 
     def advance(self, sim):
         sim.engine.run(sim.chunk_steps, setup=self.fresh)
