@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -169,6 +170,8 @@ def test_a_twist_killed_mid_stage_resumes_from_its_last_checkpoint_on_the_uninte
 #: How far a resumed stage's measurements may be from the uninterrupted ones, relative to the
 #: largest value of each column: LAMMPS's set-up of a restart read sums forces in another order.
 RESUME_ROUND_OFF = 1e-6
+#: ... on two ranks, where the beads are handed out to the ranks anew (holds within a hold).
+RESUME_ROUND_OFF_TWO_RANKS = 1e-4
 
 
 def _most_apart(a: pd.DataFrame, b: pd.DataFrame) -> float:
@@ -187,19 +190,25 @@ HOLDS = ["protocol.twist_turns=1", "protocol.loading_schedule=holds", "protocol.
          "numerics.contact_history=keep"]
 
 
-@pytest.mark.parametrize("history, where", [("keep", "start"), ("reset", "start"), ("reset", "within")])
+@pytest.mark.parametrize("history, where, ranks", [("keep", "start", 1), ("reset", "start", 1), ("reset", "within", 1),
+                                                   ("reset", "within", 2)])
 def test_holds_killed_mid_separation_resume_from_their_last_checkpoint_and_end_as_the_uninterrupted_run(
-        tmp_path, history, where):
+        tmp_path, history, where, ranks):
     """The holds write a checkpoint at the start of every hold, and every checkpoint_time within
     one; a run killed during a later hold goes on from the last, not from the twist, and ends
-    on the uninterrupted run's holds and t_M."""
+    on the uninterrupted run's holds and t_M, on one rank or two (against the uninterrupted run
+    on as many: one rank's and two ranks' histories differ by 2.8e-5 of their largest values)."""
     holds = HOLDS[:-1] + [f"numerics.contact_history={history}"]
     if where == "within":  # holds of 10 L/c: checkpoints at 2, 4, 6 and 8 L/c into each
         holds.append("numerics.checkpoint_time=2")
-    whole = _run(tmp_path, "whole", *holds)
-    b = build(load_config(overrides=TINY + holds), tmp_path / "killed")
-    proc = subprocess.Popen([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    for name in ("whole", "killed"):
+        build(load_config(overrides=TINY + holds), tmp_path / name)
+    subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(tmp_path / "whole"), "--np", str(ranks), "--quiet"],
+                   check=True)
+    whole = json.loads((tmp_path / "whole" / RESULT_FILE).read_text())
+    b = SimpleNamespace(directory=tmp_path / "killed")
+    command = [sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--np", str(ranks)]
+    proc = subprocess.Popen(command + ["--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint = b.directory / CHECKPOINT_FILE
 
     def ready():  # the next hold goes on from a rest (the history is kept); within: past its start
@@ -209,8 +218,7 @@ def test_holds_killed_mid_separation_resume_from_their_last_checkpoint_and_end_a
 
     _kill_when(proc, ready, "it could be killed")
     done = len(json.loads(checkpoint.read_text())["schedule_state"]["holds"])
-    lines = subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(b.directory)], capture_output=True,
-                           text=True).stderr
+    lines = subprocess.run(command, capture_output=True, text=True).stderr
     assert f"separate: resumed after {done} holds, {dict(start='from the rest', within='within the hold')[where]}" \
         in lines
     resumed = json.loads((b.directory / RESULT_FILE).read_text())
@@ -219,18 +227,27 @@ def test_holds_killed_mid_separation_resume_from_their_last_checkpoint_and_end_a
     # the same holds, bracket, t_M and steps to all digits; the slips to round-off, as LAMMPS's
     # set-up of the restart sums the forces in another order: measured 1.1e-8 of the history's
     # largest values with keep and with reset (whose resume keeps the history the holds went on
-    # with), 1.7e-7 within a hold; 8.2e-3 (start) and 8.4e-4 (within) had the resume dropped it
+    # with), 1.7e-7 within a hold; 8.2e-3 (start) and 8.4e-4 (within) had the resume dropped it.
+    # On two ranks the restart also hands the beads out to the ranks anew: measured 8.7e-6 within
+    # a hold (8.4e-4 with the history dropped there)
     assert [(h["ln_t"], h["outcome"]) for h in sep["holds"]] == [(h["ln_t"], h["outcome"]) for h in ref["holds"]]
     assert sep["holds_bracket_ln_t"] == ref["holds_bracket_ln_t"] and sep["steps"] == ref["steps"]
     assert resumed["T_M_over_T0"] == whole["T_M_over_T0"]
     history = pd.read_csv(b.directory / "history_separate.csv")
     reference = pd.read_csv(tmp_path / "whole" / "history_separate.csv")
-    assert _most_apart(history, reference) < RESUME_ROUND_OFF
-    assert _most_apart(pd.DataFrame(sep["holds"]), pd.DataFrame(ref["holds"])) < RESUME_ROUND_OFF
+    round_off = RESUME_ROUND_OFF if ranks == 1 else RESUME_ROUND_OFF_TWO_RANKS
+    assert _most_apart(history, reference) < round_off
+    assert _most_apart(pd.DataFrame(sep["holds"]), pd.DataFrame(ref["holds"])) < round_off
     assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
     if where == "within":  # the hold's own checkpoints moved nothing: the run without them
-        never = _run(tmp_path, "never", *holds[:-1])
-        assert never["T_M_over_T0"] == whole["T_M_over_T0"] and never["stages"]["separate"]["holds"] == ref["holds"]
+        never = build(load_config(overrides=TINY + holds[:-1]), tmp_path / "never").directory
+        subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(never), "--np", str(ranks), "--quiet"], check=True)
+        never = json.loads((never / RESULT_FILE).read_text())["stages"]["separate"]
+        assert never["steps"] == ref["steps"] and never["holds_bracket_ln_t"] == ref["holds_bracket_ln_t"]
+        if ranks == 1:  # measured: all digits
+            assert never["holds"] == ref["holds"]
+        else:  # write_restart hands the beads out to the ranks anew: measured 6.8e-7 of the holds' values
+            assert _most_apart(pd.DataFrame(never["holds"]), pd.DataFrame(ref["holds"])) < round_off
 
 
 @pytest.mark.parametrize("phase", ["probe", "settle"])
