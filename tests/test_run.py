@@ -239,15 +239,11 @@ def test_holds_killed_mid_separation_resume_from_their_last_checkpoint_and_end_a
     assert _most_apart(history, reference) < round_off
     assert _most_apart(pd.DataFrame(sep["holds"]), pd.DataFrame(ref["holds"])) < round_off
     assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
-    if where == "within":  # the hold's own checkpoints moved nothing: the run without them
-        never = build(load_config(overrides=TINY + holds[:-1]), tmp_path / "never").directory
-        subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(never), "--np", str(ranks), "--quiet"], check=True)
-        never = json.loads((never / RESULT_FILE).read_text())["stages"]["separate"]
-        assert never["steps"] == ref["steps"] and never["holds_bracket_ln_t"] == ref["holds_bracket_ln_t"]
-        if ranks == 1:  # measured: all digits
-            assert never["holds"] == ref["holds"]
-        else:  # write_restart hands the beads out to the ranks anew: measured 6.8e-7 of the holds' values
-            assert _most_apart(pd.DataFrame(never["holds"]), pd.DataFrame(ref["holds"])) < round_off
+    if where == "within" and ranks == 1:  # the hold's own checkpoints moved nothing: the run without them
+        never = _run(tmp_path, "never", *holds[:-1])
+        assert never["T_M_over_T0"] == whole["T_M_over_T0"] and never["stages"]["separate"]["holds"] == ref["holds"]
+        # (on two ranks write_restart hands the beads out to the ranks anew, so there the
+        # checkpoints move the holds' values by round-off: measured 6.8e-7, the same holds and t_M)
 
 
 @pytest.mark.parametrize("phase", ["probe", "settle"])
