@@ -10,7 +10,6 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -206,10 +205,10 @@ def test_holds_killed_mid_separation_resume_from_their_last_checkpoint_and_end_a
     subprocess.run([sys.executable, "-m", "yarnmd.cli", "run", str(tmp_path / "whole"), "--np", str(ranks), "--quiet"],
                    check=True)
     whole = json.loads((tmp_path / "whole" / RESULT_FILE).read_text())
-    b = SimpleNamespace(directory=tmp_path / "killed")
-    command = [sys.executable, "-m", "yarnmd.cli", "run", str(b.directory), "--np", str(ranks)]
+    killed = tmp_path / "killed"
+    command = [sys.executable, "-m", "yarnmd.cli", "run", str(killed), "--np", str(ranks)]
     proc = subprocess.Popen(command + ["--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    checkpoint = b.directory / CHECKPOINT_FILE
+    checkpoint = killed / CHECKPOINT_FILE
 
     def ready():  # the next hold goes on from a rest (the history is kept); within: past its start
         state = json.loads(checkpoint.read_text())["schedule_state"]
@@ -221,7 +220,7 @@ def test_holds_killed_mid_separation_resume_from_their_last_checkpoint_and_end_a
     lines = subprocess.run(command, capture_output=True, text=True).stderr
     assert f"separate: resumed after {done} holds, {dict(start='from the rest', within='within the hold')[where]}" \
         in lines
-    resumed = json.loads((b.directory / RESULT_FILE).read_text())
+    resumed = json.loads((killed / RESULT_FILE).read_text())
     sep, ref = resumed["stages"]["separate"], whole["stages"]["separate"]
     assert len(ref["holds"]) > done + 1  # it was killed with holds to go
     # the same holds, bracket, t_M and steps to all digits; the slips to round-off, as LAMMPS's
@@ -233,12 +232,12 @@ def test_holds_killed_mid_separation_resume_from_their_last_checkpoint_and_end_a
     assert [(h["ln_t"], h["outcome"]) for h in sep["holds"]] == [(h["ln_t"], h["outcome"]) for h in ref["holds"]]
     assert sep["holds_bracket_ln_t"] == ref["holds_bracket_ln_t"] and sep["steps"] == ref["steps"]
     assert resumed["T_M_over_T0"] == whole["T_M_over_T0"]
-    history = pd.read_csv(b.directory / "history_separate.csv")
+    history = pd.read_csv(killed / "history_separate.csv")
     reference = pd.read_csv(tmp_path / "whole" / "history_separate.csv")
     round_off = RESUME_ROUND_OFF if ranks == 1 else RESUME_ROUND_OFF_TWO_RANKS
     assert _most_apart(history, reference) < round_off
     assert _most_apart(pd.DataFrame(sep["holds"]), pd.DataFrame(ref["holds"])) < round_off
-    assert not list(b.directory.glob(".separate*"))  # the checkpoint and its snapshots are gone
+    assert not list(killed.glob(".separate*"))  # the checkpoint and its snapshots are gone
     if where == "within" and ranks == 1:  # the hold's own checkpoints moved nothing: the run without them
         never = _run(tmp_path, "never", *holds[:-1])
         assert never["T_M_over_T0"] == whole["T_M_over_T0"] and never["stages"]["separate"]["holds"] == ref["holds"]
