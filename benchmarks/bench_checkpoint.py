@@ -61,7 +61,7 @@ def measure(run_dir: Path, chunks: int, repeats: int) -> dict:
             stage.checkpoint.checks([snap["path"].name])  # hashed once: a second check reads the cache
             sha_s.append(time.perf_counter() - start)
             size = snap["path"].stat().st_size
-            stage.remove_snapshot(sim, snap)
+            snap["path"].unlink()
         per_checkpoint = sim.config.numerics.checkpoint_time / sim.config.numerics.chunk_time
         out = {"run": run_dir.name, "beads": sim.geometry.n_beads, "schedule": sim.config.protocol.loading_schedule,
                "snapshot_bytes": size, "chunk_steps": sim.chunk_steps, "repeats": repeats, "chunks_per_repeat": chunks,

@@ -83,9 +83,6 @@ class FakeStage(ForceSeparation):
         self.written.append(snap)
         return snap
 
-    def remove_snapshot(self, sim, snap):
-        pass
-
     def save_checkpoint(self, sim, replaces=()):
         self.checkpoints.append(json.loads(json.dumps(self.checkpoint_data(sim))))  # as a new process reads it
 

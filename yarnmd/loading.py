@@ -22,9 +22,9 @@ On the default yarn (N = 20, L/R = 40, 2 turns) the holds bracket ln(t_M / t_0) 
 
 A schedule talks to its stage through: ``stage.separated(sim, row, speed[, factor])``,
 ``stage.check_cap(sim, row)``, ``stage.snapshot(sim, name)``, ``stage.restart_from(sim, snap)``,
-``stage.remove_snapshot(sim, snap)``, ``stage.save_checkpoint(sim, replaces)`` (every schedule
-resumes from its last snapshot: :meth:`LoadingSchedule.checkpoint`; the checkpoint written, the
-snapshots it replaces are removed), ``stage.checkpoint.due(since)``,
+``stage.save_checkpoint(sim, replaces)`` (every schedule resumes from its last snapshot:
+:meth:`LoadingSchedule.checkpoint`; the checkpoint written, the snapshots it replaces are
+removed; the stage's end removes the rest), ``stage.checkpoint.due(since)``,
 ``stage.last_slips`` (m, per fibre) and the results
 ``stage.t_M`` and ``stage.t_half_sliding`` (N). It defines the LAMMPS variable
 ``extra_tension`` (t - t_0, N) and gives the same tension in Python, :meth:`ln_tension`.
@@ -87,9 +87,6 @@ class LoadingSchedule:
         """After one chunk (``row``: the stage's history row; ``speed``: each fibre's slip
         speed, m/s): True once t_M is found (then ``stage.t_M`` is set)."""
         raise NotImplementedError
-
-    def finish(self, stage, sim) -> None:
-        """Remove what the schedule left in the run folder."""
 
     def results(self) -> dict:
         """What the schedule adds to the stage's results in result.json."""
@@ -189,10 +186,6 @@ class ConstantRate(LoadingSchedule):
             data["ramp_time"]
         self.at = snapshot_from_json(sim, data["rested"])
         stage.restart_from(sim, self.at, "keep")  # the uninterrupted ramp went on from it
-
-    def finish(self, stage, sim):
-        if self.at is not None:
-            stage.remove_snapshot(sim, self.at)
 
     def results(self):
         return {"probes": [], "quasi_static_start_ln_t": self.ramp_ln, "settles": []}
@@ -351,10 +344,6 @@ class Probe(ConstantRate):
         stage.restart_from(sim, snap)
         self.settle_start, self.rest_chunks = sim.engine.time, 0
         stage.save_checkpoint(sim, replaces=later)
-
-    def finish(self, stage, sim):
-        for snap in self.snapshots:
-            stage.remove_snapshot(sim, snap)
 
     def results(self):
         return {"probes": self.probe_results, "quasi_static_start_ln_t": self.ramp_ln, "settles": self.settles}
@@ -590,9 +579,6 @@ class Holds(LoadingSchedule):
             self.set_tension(sim)
         stage.save_checkpoint(sim, replaces=[earlier, within])  # the checkpoint names the new rest
         return False
-
-    def finish(self, stage, sim):
-        stage.remove_snapshot(sim, self.rested)
 
     def results(self):
         lo, hi = self.lo, self.hi

@@ -164,11 +164,6 @@ class ForceSeparation(Stage):
         return {"time": sim.engine.time, "step": sim.engine.step, "path": path,
                 "last_slips": self.last_slips.copy(), "last_time": self.last_time}
 
-    @staticmethod
-    def remove_snapshot(sim, snap: dict) -> None:
-        if sim.engine.is_root:
-            snap["path"].unlink(missing_ok=True)
-
     def restart_from(self, sim, snap: dict, contact_history: str | None = None) -> None:
         """Go back to the snapshot ``snap`` and go on from there: LAMMPS restarts from its
         restart file (the contacts' history as ``contact_history`` says, by default as
@@ -240,8 +235,7 @@ class ForceSeparation(Stage):
     def teardown(self, sim):
         t0 = sim.beads.stretching_tension
         tw = measure_yarn(sim)
-        self.schedule.finish(self, sim)
-        self.checkpoint.remove()
+        self.checkpoint.remove()  # the checkpoint and every snapshot the schedule left
         return {"t0": t0, "t_M": self.t_M, "t_M_over_t0": self.t_M / t0, "T_0": sim.geometry.n_fibres * t0 / 2,
                 "T_M": sim.geometry.n_fibres * self.t_M / 2, "twist_at_t_M": tw.as_dict(),
                 "loading_schedule": self.schedule.name, **self.schedule.results(),
