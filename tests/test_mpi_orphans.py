@@ -87,3 +87,65 @@ def test_ranks_that_exit_without_a_word_are_reported_with_where_the_folder_stopp
     (tmp_path / "result.json").write_text('{"status": "running"}')
     assert folder_account(tmp_path) == ("result.json status 'running', stages done: stretch, twist, "
                                         "last line of log.lammps: 'Loop time of 0.07 on 2 procs'")
+
+
+def _dead_pid() -> int:
+    """The pid of a process that has ended and been reaped."""
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    return gone.pid
+
+
+def _hold_lock(folder: Path, seconds: float, holder: str) -> subprocess.Popen:
+    """A process holding ``folder``'s run lock for ``seconds`` whose lock file names ``holder``,
+    as a killed launcher's surviving ranks do (they hold its descriptor, not their own line)."""
+    lock = folder / ".yarnmd.lock"
+    proc = subprocess.Popen([sys.executable, "-c",
+                             "import fcntl, sys, time\n"
+                             f"fh = open({str(lock)!r}, 'a+'); fcntl.flock(fh, fcntl.LOCK_EX)\n"
+                             f"fh.seek(0); fh.truncate(); fh.write({holder!r} + '\\n'); fh.flush()\n"
+                             f"print('locked', flush=True); time.sleep({seconds})"],
+                            stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline() == "locked\n"
+    return proc
+
+
+@pytest.mark.parametrize("kind", ["ended", "alive"])
+def test_a_lock_left_by_an_ended_launcher_is_waited_for_one_held_by_a_live_run_is_refused_at_once(tmp_path, kind):
+    # CI, stop 37: `yarnmd run` right after the --np 2 launcher was SIGKILLed was refused, "in use
+    # by yarnmd run, pid N", N dead: its ranks still held the lock for up to their 0.5 s watch
+    from yarnmd.run_folder import ORPHANS_WAIT
+
+    holder = f"yarnmd run, pid {_dead_pid() if kind == 'ended' else os.getpid()}"
+    ranks = _hold_lock(tmp_path, 1.0, holder)
+    start = time.monotonic()
+    try:
+        if kind == "ended":
+            with FolderLock(tmp_path):
+                waited = time.monotonic() - start
+            assert 0.9 < waited < ORPHANS_WAIT  # got it once the "ranks" let go, 1 s after they took it
+        else:
+            with pytest.raises(YarnmdError) as refused:
+                FolderLock(tmp_path).__enter__()
+            assert ranks.poll() is None  # refused while the holder lives, without waiting for it
+            assert str(refused.value) == (f"run: {str(tmp_path)!r} is in use by {holder}; "
+                                          "wait for it to finish or stop it first")
+    finally:
+        ranks.kill()
+        ranks.wait()
+
+
+def test_ranks_of_an_ended_launcher_that_outlive_the_wait_are_refused_naming_them(tmp_path, monkeypatch):
+    import yarnmd.run_folder as run_folder
+
+    monkeypatch.setattr(run_folder, "ORPHANS_WAIT", 0.3)
+    holder = f"yarnmd run, pid {_dead_pid()}"
+    ranks = _hold_lock(tmp_path, 60, holder)
+    try:
+        with pytest.raises(YarnmdError) as refused:
+            FolderLock(tmp_path).__enter__()
+        assert str(refused.value) == (f"run: {str(tmp_path)!r} is in use by {holder} (ended; its MPI ranks still "
+                                      "run); wait for it to finish or stop it first")
+    finally:
+        ranks.kill()
+        ranks.wait()

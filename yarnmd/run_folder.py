@@ -19,7 +19,9 @@ import fcntl
 import hashlib
 import json
 import os
+import re
 import shutil
+import time
 import tomllib
 from pathlib import Path
 
@@ -45,8 +47,36 @@ class RunFolderError(YarnmdError):
     match its run state."""
 
 
+#: How long (s) a run waits for a folder whose lock names a yarnmd run that has ended: the lock
+#: is then held by that run's MPI ranks, which die within their watch interval (0.5 s, see
+#: :func:`yarnmd.mpi.die_with_launcher`), and by mpiexec, which ends after them.
+ORPHANS_WAIT = 10.0
+
+
+def holder_has_ended(holder: str) -> bool:
+    """True if ``holder``, a lock file's line ``yarnmd run, pid N``, names a process that is gone."""
+    match = re.fullmatch(r"yarnmd run, pid (\d+)", holder)
+    if match is None:
+        return False
+    pid = int(match.group(1))
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] == "Z"  # killed, not yet reaped
+    except FileNotFoundError:
+        return True
+    except (OSError, IndexError):  # no /proc: ask the process
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        except PermissionError:  # alive, another user's
+            return False
+        return False
+
+
 class FolderLock:
-    """An exclusive lock on a run folder, held for the life of the run (fcntl.flock)."""
+    """An exclusive lock on a run folder, held for the life of the run (fcntl.flock). A lock
+    held for a launcher that has ended is waited for, up to ORPHANS_WAIT s, then refused."""
 
     def __init__(self, directory: Path):
         self.path = Path(directory) / LOCK_FILE
@@ -58,14 +88,21 @@ class FolderLock:
         except OSError as exc:
             raise RunFolderError(f"run: cannot lock the run folder: {os_error_text(exc)} (a run writes into its "
                                  "folder: it must be writable)") from None
-        try:
-            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            self.fh.seek(0)
-            holder = self.fh.read().strip() or "another process"
-            self.fh.close()
-            raise RunFolderError(f"run: {str(self.path.parent)!r} is in use by {holder}; "
-                                 "wait for it to finish or stop it first") from None
+        deadline = time.monotonic() + ORPHANS_WAIT
+        while True:
+            try:
+                fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                self.fh.seek(0)
+                holder = self.fh.read().strip() or "another process"
+                if holder_has_ended(holder) and time.monotonic() < deadline:
+                    time.sleep(0.05)  # a killed launcher's ranks still hold the lock: they die within 0.5 s
+                    continue
+                self.fh.close()
+                ended = " (ended; its MPI ranks still run)" if holder_has_ended(holder) else ""
+                raise RunFolderError(f"run: {str(self.path.parent)!r} is in use by {holder}{ended}; "
+                                     "wait for it to finish or stop it first") from None
         self.fh.seek(0)
         self.fh.truncate()
         self.fh.write(f"yarnmd run, pid {os.getpid()}\n")
