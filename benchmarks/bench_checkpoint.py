@@ -22,28 +22,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import statistics
 import tempfile
 import time
 from pathlib import Path
 
-COPIED = ("config.toml", "build.json", "in.yarn", "settings.lmp", "yarn.data", "state.json", "stretch.restart",
-          "twist.restart")
-
 
 def measure(run_dir: Path, chunks: int, repeats: int) -> dict:
+    from folders import twisted_copy
     from yarnmd.separation import ForceSeparation
     from yarnmd.simulation import Simulation
 
     with tempfile.TemporaryDirectory() as tmp:
-        copy = Path(tmp) / run_dir.name
-        copy.mkdir()
-        for name in COPIED:
-            shutil.copy2(run_dir / name, copy / name)
+        copy = twisted_copy(run_dir, Path(tmp))
         sim = Simulation(copy, quiet=True)
         sim.state = sim.check_folder()
-        sim._start("twist", "separate")
+        sim.start("twist", "separate")
         stage = ForceSeparation()
         stage.setup(sim)  # the schedule's first snapshot (the holds' rest at t_0, the probe's at t_0)
         stage.advance(sim)  # LAMMPS's set-up, outside the timing

@@ -26,8 +26,11 @@ import re
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
+
+from folders import twisted_copy
 
 
 def driver_once(run_dir: Path, chunks: int, record: Path | None = None) -> dict:
@@ -35,8 +38,8 @@ def driver_once(run_dir: Path, chunks: int, record: Path | None = None) -> dict:
     from yarnmd.simulation import Simulation
     from yarnmd.separation import ForceSeparation
 
-    sim = Simulation(run_dir, quiet=True)
-    sim.state = type("S", (), {"done": lambda self, name: name in ("stretch", "twist")})()
+    sim = Simulation(run_dir, quiet=True)  # a twisted_copy: its separation not done
+    sim.state = sim.check_folder()
     issued = []
     original = Engine.command
 
@@ -46,7 +49,7 @@ def driver_once(run_dir: Path, chunks: int, record: Path | None = None) -> dict:
 
     Engine.command = recording
     try:
-        sim._start("twist", "separate")
+        sim.start("twist", "separate")
         stage = ForceSeparation()
         stage.setup(sim)
         sim.engine.run(0, setup=True)
@@ -110,7 +113,8 @@ def main():
             yarnmd.run(run_dir, quiet=True)
     else:
         run_dir = Path(args.run_dir)
-    run_dir = run_dir.absolute()
+    tmp = tempfile.TemporaryDirectory()
+    run_dir = twisted_copy(run_dir.absolute(), Path(tmp.name))  # the driver writes snapshots: not into the original
     commands = run_dir / ".bench_commands.lmp"
     results = {"driver": [], "bare": [], "driver_2_ranks": []}
     for _ in range(args.repeats):
@@ -134,6 +138,7 @@ def main():
     rows["bare_profile_percent_median"] = {
         k: statistics.median(r["profile_percent"][k] for r in results["bare"]) for k in results["bare"][0]["profile_percent"]}
     print(json.dumps(rows, indent=2))
+    tmp.cleanup()
 
 
 if __name__ == "__main__":

@@ -121,11 +121,12 @@ class Simulation:
                 self._run_stage(stage, progress)
         return self.finish()
 
-    def _start(self, previous: str | None, stage: str, restart: Path | None = None,
-               contact_history: str | None = None) -> Engine:
+    def start(self, previous: str | None, stage: str, restart: Path | None = None,
+              contact_history: str | None = None) -> Engine:
         """Start LAMMPS for ``stage``: from the data file, the previous stage's restart, or
         ``restart``, the contacts' history as ``contact_history`` says (by default as
-        numerics.contact_history does)."""
+        numerics.contact_history does). A run calls it for each stage; a benchmark or a notebook
+        that drives a stage by hand calls it too (``sim.start("twist", "separate")``)."""
         engine = Engine(self.directory, log_append=(self.directory / "log.lammps").exists(),
                         threads=self.config.numerics.omp_threads)
         self.engine = engine
@@ -148,7 +149,7 @@ class Simulation:
         """Replace the running LAMMPS by one read from ``restart``, a snapshot inside ``stage``
         (the stage issues its fixes again); its trajectory dump starts over from there."""
         self.engine.close()
-        self._start(None, stage.name, restart=restart, contact_history=contact_history)
+        self.start(None, stage.name, restart=restart, contact_history=contact_history)
         start_dump(self, stage)
 
     def _run_stage(self, stage: Stage, progress: Progress) -> None:
@@ -175,7 +176,7 @@ class Simulation:
 
     def _run_stage_body(self, stage: Stage, progress: Progress) -> None:
         wall = time.perf_counter()
-        self._start(self.state.last_done(), stage.name)
+        self.start(self.state.last_done(), stage.name)
         dumping = start_dump(self, stage)
         stage.setup(self)
         if getattr(stage, "resumed", None):
