@@ -80,6 +80,17 @@ def test_the_preset_verdicts_pass_the_papers_law_and_only_it(summarize):
     assert all(r["ok"] is False and r["ratio"] == pytest.approx(1.11) for r in step)
 
 
+def test_n_100_is_judged_against_n_20_and_n_40_at_equal_h(summarize):
+    """The done-when asks N = 20, 40 and 100 within 10 % of each other: with N = 40 and 100 on one
+    line 11 % above N = 20's, both fail against N = 20 and N = 100 passes against N = 40."""
+    step = summarize.preset_step(_series(lambda n, h: 0.85 * h * (1.11 if n > 20 else 1), n_values=(20, 40, 100)))
+    pairs = {(r["N"], r["against"]) for r in step}
+    assert pairs == {(40, 20), (100, 20), (100, 40)} and len(step) == 12
+    for r in step:
+        assert r["ratio"] == pytest.approx(1.11 if r["against"] == 20 else 1.0)
+        assert r["ok"] is (r["against"] == 40)
+
+
 def test_the_preset_step_is_not_judged_outside_n_20s_h_range(summarize):
     points = pd.concat([_series(lambda n, h: 0.85 * h, n_values=(20,), h=(1.0, 2.0)),
                         _series(lambda n, h: 0.85 * h, n_values=(40,), h=(1.5, 2.5))])

@@ -245,8 +245,8 @@ def test_the_readme_quotes_the_preset_fits_and_step():
     assert (f"N = 40 gives ln = {slope} H + {intercept} (+- {slope_se} and {intercept_se}) over H = {h_min} to "
             f"{h_max} ({points} points; through the origin {alpha} +- {alpha_se}): slope within 15 %: {slope_ok}; "
             f"intercept: {intercept_ok}") in text
-    rows = re.findall(r"^\| 0\.5 \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.-]+ \| ([0-9.-]+) \| (?:yes|no|-) \| "
-                      r"([0-9.]+) \| ([0-9.]+) \|$", preset, flags=re.M)
+    rows = re.findall(r"^\| 40 \| 20 \| 0\.5 \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.-]+ \| ([0-9.-]+) \| "
+                      r"(?:yes|no|-) \| ([0-9.]+) \| ([0-9.]+) \|$", preset, flags=re.M)
     assert rows
     for h, ratio, h_20, same in rows:
         if ratio != "-":

@@ -402,8 +402,8 @@ PAPER_SLOPE, SLOPE_TOLERANCE, INTERCEPT_TOLERANCE, STEP_TOLERANCE = 0.85, 0.15, 
 
 def write_preset(df: pd.DataFrame) -> None:
     """preset.md and fig_preset.png: fig. 2(c) under `--preset paper`: its points, fits per N
-    through the origin and with a free intercept against issue 23's done-when, and N = 40 against
-    N = 20 at equal H."""
+    through the origin and with a free intercept against issue 23's done-when, and each N against
+    each smaller N at equal H."""
     sub = df[df["setting"] == PRESET].sort_values(["N", "mu_m", "H"])
     lines = ["Fig. 2(c) under `--preset paper` (L/R = 60, prestrain 1e-4, l = d/3, grips, holds of 40 L/c; "
              "sweep_fig2c_preset.toml and sweep_prestrain_holds_d3.toml), seed 1. t_M is the middle of the "
@@ -431,14 +431,14 @@ def write_preset(df: pd.DataFrame) -> None:
         h, ln = g["H"].to_numpy(), g["ln"].to_numpy()
         for i in range(len(h) - 1):
             lines.append(f"| {n} | {mu:g} | {h[i]:.2f} | {h[i + 1]:.2f} | {(ln[i + 1] - ln[i]) / (h[i + 1] - h[i]):.2f} |")
-    lines += ["", f"N = 40 against N = 20 at equal H (N = 20's points interpolated linearly in H; - outside their "
-              f"range), and the done-when's within {STEP_TOLERANCE:.0%}:", "",
-              "| mu_m | turns | H, N = 40 | ln, N = 40 | N = 20 at that H | ratio | within 10 % | H, N = 20, same twist "
-              "| ratio, same twist |", "|---" * 9 + "|"]
+    lines += ["", f"Each N against each smaller N at equal H (the smaller N's points interpolated linearly in H; - "
+              f"outside their range), and the done-when's within {STEP_TOLERANCE:.0%}:", "",
+              "| N | against N | mu_m | turns | H | ln | the smaller N at that H | ratio | within 10 % | H of the "
+              "smaller N, same twist | ratio, same twist |", "|---" * 11 + "|"]
     for r in preset_step(sub):
-        lines.append(f"| {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | {fmt(r['ln_20'])} | "
-                     f"{fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} | {fmt(r['H_20_same_twist'])} | "
-                     f"{fmt(r['ratio_same_twist'], digits=2)} |")
+        lines.append(f"| {r['N']} | {r['against']} | {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | "
+                     f"{fmt(r['ln_against'])} | {fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} | "
+                     f"{fmt(r['H_against_same_twist'])} | {fmt(r['ratio_same_twist'], digits=2)} |")
     seeds = preset_seeds(df[df["setting"].str.fullmatch(re.escape(PRESET) + r"(_seed=\d+)?")])  # not other changes
     if seeds:
         lines += ["", "Over the seeds (seed 1 above, 2 and 3 from sweep_fig2c_preset_seeds.toml; the seed draws the "
@@ -489,19 +489,24 @@ def preset_fits(sub: pd.DataFrame) -> list[dict]:
 
 
 def preset_step(sub: pd.DataFrame) -> list[dict]:
-    """Each N = 40 point against N = 20's series of the same mu_m at its H (``at_equal_h``), and
-    whether the two are within STEP_TOLERANCE (None outside N = 20's H range)."""
+    """Each point of N > 20 against the series of every smaller N of the same mu_m at its H
+    (``at_equal_h``; N = 40 against N = 20, N = 100 against N = 20 and N = 40), and whether the
+    two are within STEP_TOLERANCE (None outside the smaller N's H range)."""
     rows = []
     for mu, g in sub.groupby("mu_m"):
-        low = g[g["N"] == 20]
-        for r in g[g["N"] == 40].itertuples():
-            equal = at_equal_h(low, r.H)
-            ratio = r.ln / equal
-            same = low[low["turns"] == r.turns]
-            rows.append({"mu_m": mu, "turns": r.turns, "H": r.H, "ln": r.ln, "ln_20": equal, "ratio": ratio,
-                         "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE),
-                         "H_20_same_twist": same["H"].iloc[0] if len(same) else np.nan,
-                         "ratio_same_twist": r.ln / same["ln"].iloc[0] if len(same) else np.nan})
+        sizes = sorted(g["N"].unique())
+        for k, n in enumerate(sizes):
+            for against in sizes[:k]:
+                low = g[g["N"] == against]
+                for r in g[g["N"] == n].itertuples():
+                    equal = at_equal_h(low, r.H)
+                    ratio = r.ln / equal
+                    same = low[low["turns"] == r.turns]
+                    rows.append({"N": int(n), "against": int(against), "mu_m": mu, "turns": r.turns, "H": r.H, "ln": r.ln,
+                                 "ln_against": equal, "ratio": ratio,
+                                 "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE),
+                                 "H_against_same_twist": same["H"].iloc[0] if len(same) else np.nan,
+                                 "ratio_same_twist": r.ln / same["ln"].iloc[0] if len(same) else np.nan})
     return rows
 
 
