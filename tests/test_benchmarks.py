@@ -1,7 +1,6 @@
 """The benchmarks that drive the separation by hand run on a twisted folder, and leave it as it
 was: they work on a copy (benchmarks/folders.py). Nothing here times anything."""
 
-import hashlib
 import json
 import subprocess
 import sys
@@ -11,6 +10,7 @@ import pytest
 
 from yarnmd.build import build
 from yarnmd.config import load_config
+from yarnmd.run_folder import sha256
 from yarnmd.simulation import run
 
 pytestmark = pytest.mark.lammps
@@ -28,7 +28,7 @@ def finished(tmp_path_factory):
 
 
 def _digest(folder: Path) -> dict:
-    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.iterdir()) if p.is_file()}
+    return {p.name: sha256(p) for p in sorted(folder.iterdir()) if p.is_file()}
 
 
 def test_the_checkpoint_benchmark_times_chunks_and_checkpoints_of_a_finished_folder_without_touching_it(finished, tmp_path):
