@@ -113,18 +113,26 @@ def main():
             yarnmd.run(run_dir, quiet=True)
     else:
         run_dir = Path(args.run_dir)
-    tmp = tempfile.TemporaryDirectory()
-    run_dir = twisted_copy(run_dir.absolute(), Path(tmp.name))  # the driver writes snapshots: not into the original
+    with tempfile.TemporaryDirectory() as tmp:  # the driver writes snapshots: not into the original
+        print(json.dumps(measure(twisted_copy(run_dir.absolute(), Path(tmp)), args.chunks, args.repeats), indent=2))
+
+
+def measure(run_dir: Path, chunks: int, repeats: int) -> dict:
+    """The driver, bare LAMMPS on the commands it issued, and the driver on two ranks, each
+    ``repeats`` times over ``chunks`` chunks of the separation in ``run_dir``, interleaved:
+    their median rates in bead-steps per second, the ratios and the bare run's profile."""
+    from yarnmd.engine import child_environment, mpiexec_executable
+
     commands = run_dir / ".bench_commands.lmp"
     results = {"driver": [], "bare": [], "driver_2_ranks": []}
-    for _ in range(args.repeats):
-        d = driver_once(run_dir, args.chunks, record=commands)
+    for _ in range(repeats):
+        d = driver_once(run_dir, chunks, record=commands)
         results["driver"].append(d)
         results["bare"].append(bare_once(run_dir, commands, d["steps"]))
-        from yarnmd.engine import child_environment, mpiexec_executable
-
         out = subprocess.run([mpiexec_executable(), "-np", "2", sys.executable, __file__, str(run_dir), "--inner",
-                              "--chunks", str(args.chunks)], env=child_environment(), capture_output=True, text=True)
+                              "--chunks", str(chunks)], env=child_environment(), capture_output=True, text=True)
+        if out.returncode != 0:
+            raise SystemExit(f"bench_driver: the two-rank run failed (exit {out.returncode}): {out.stderr.strip()[-500:]}")
         results["driver_2_ranks"].append(json.loads(out.stdout.strip().splitlines()[-1]))
     beads = results["driver"][0]["beads"]
     rows = {}
@@ -137,8 +145,7 @@ def main():
     rows["beads"] = beads
     rows["bare_profile_percent_median"] = {
         k: statistics.median(r["profile_percent"][k] for r in results["bare"]) for k in results["bare"][0]["profile_percent"]}
-    print(json.dumps(rows, indent=2))
-    tmp.cleanup()
+    return rows
 
 
 if __name__ == "__main__":

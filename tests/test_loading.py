@@ -294,7 +294,7 @@ def test_each_hold_starts_with_a_checkpoint_naming_the_last_rested_state():
         rested = max([0.0] + [h["ln_t"] for h in holds[:i + 1] if h["outcome"] == "rests"])
         assert state["holds"] == holds[:i + 1] and state["lo"] == pytest.approx(rested)
         assert state["target"] == holds[i + 1]["ln_t"]
-        assert state["rested"]["ln_t_now"] == pytest.approx(rested)
+        assert state["resume_at"]["ln_t_now"] == pytest.approx(rested)
     rows = [len(c["history"]) for c in stage.checkpoints]
     assert rows == sorted(rows) and rows[-1] < len(stage.history)
 
@@ -306,7 +306,7 @@ def test_a_hold_writes_its_own_checkpoint_every_checkpoint_time_naming_the_rest_
     # every hold that ran its 40 L/c wrote one 10, 20 and 30 L/c in; one that slid early, fewer
     assert len(within) == sum(min(3, math.ceil(h["transits"] / 10 - 1e-9) - 1) for h in holds)
     for state in within:
-        into = (state["rested"]["time"] - state["ramp_time"]) / TRANSIT
+        into = (state["resume_at"]["time"] - state["ramp_time"]) / TRANSIT
         assert min(abs(into - k) for k in (10, 20, 30)) < 1e-9
         hold = holds[len(state["holds"])]  # the hold it was written in
         assert state["target"] == hold["ln_t"] and state["back_to"]["ln_t_now"] == pytest.approx(state["lo"])
@@ -337,6 +337,18 @@ def test_holds_resumed_from_a_checkpoint_in_a_new_process_end_as_the_uninterrupt
     stage = _resume(checkpoints[k - 1], *overrides)
     assert stage.schedule.results() == whole.schedule.results()
     assert stage.t_M == whole.t_M and stage.history == json.loads(json.dumps(whole.history))
+
+
+@pytest.mark.parametrize("where", ["start", "within"])
+def test_holds_resume_from_a_checkpoint_that_names_its_snapshot_rested_as_yarnmd_0_7_wrote_it(where):
+    overrides = ["protocol.hold_time=40", "numerics.checkpoint_time=10"]
+    whole, _ = separate(Holds(), CapacityYarn(3.0), *overrides)
+    checkpoint = [c for c in whole.checkpoints if ("back_to" in c["schedule_state"]) == (where == "within")][3]
+    state = checkpoint["schedule_state"]
+    state["rested"] = state.pop("resume_at")
+    assert Holds.checkpoint_files(Holds.upgrade(json.loads(json.dumps(state))))[0] == state["rested"]["file"]
+    stage = _resume(checkpoint, *overrides)
+    assert stage.schedule.results() == whole.schedule.results() and stage.t_M == whole.t_M
 
 
 def test_holds_decide_on_the_second_half_of_each_hold_so_the_bracket_does_not_move_with_the_hold_time():

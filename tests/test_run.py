@@ -312,7 +312,7 @@ def test_a_checkpoint_that_does_not_match_the_previous_stage_is_not_resumed_from
     data = {"twist": {"snapshot": f"{previous}.restart", "start_time": 0.0, "start_step": 0, "locked": False,
                       "lock_time": None, "history": []},
             "separate": {"schedule": "holds", "earlier_transits": 5.0, "earlier_steps": 10, "history": [],
-                         "schedule_state": {"rested": {"file": f"{previous}.restart"}}}}[stage]
+                         "schedule_state": {"resume_at": {"file": f"{previous}.restart"}}}}[stage]
     (folder / f".{stage}_checkpoint.json").write_text(json.dumps(
         {"yarnmd_checkpoint": 1, **data, "checks": {f"{previous}.restart": "0" * 64}}))
     state = json.loads((folder / STATE_FILE).read_text())

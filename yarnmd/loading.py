@@ -107,10 +107,23 @@ class LoadingSchedule:
         return {"sliding": row["sliding_fraction"]}
 
     @staticmethod
-    def checkpoint_files(data: dict) -> list[str]:
+    def resume_at(data: dict) -> dict:
+        """The snapshot (as JSON) the checkpoint ``data`` resumes from: ``data["resume_at"]``."""
+        return data["resume_at"]
+
+    @classmethod
+    def checkpoint_files(cls, data: dict) -> list[str]:
         """The snapshot files the checkpoint ``data`` needs: the one it resumes from
-        (``data["rested"]``) first, then any it may go back to."""
-        return [data["rested"]["file"]]
+        (:meth:`resume_at`) first, then any it may go back to."""
+        return [cls.resume_at(data)["file"]]
+
+    @staticmethod
+    def upgrade(data: dict) -> dict:
+        """Checkpoints written by yarnmd 0.7.0 and earlier named the snapshot they resume from
+        ``rested`` (a misnomer for the ramps and the probe): read that as ``resume_at``."""
+        if "rested" in data and "resume_at" not in data:
+            data["resume_at"] = data.pop("rested")
+        return data
 
     @staticmethod
     def resume_note(data: dict) -> str:
@@ -175,16 +188,16 @@ class ConstantRate(LoadingSchedule):
         if self.at is None:
             return None
         return {"phase": self.phase, "rate": self.rate, "ramp_ln": self.ramp_ln, "ramp_time": self.ramp_time,
-                "rested": snapshot_json(self.at)}
+                "resume_at": snapshot_json(self.at)}
 
-    @staticmethod
-    def resume_note(data):
-        return f"from the snapshot at ln t/t0 = {data['rested']['ln_t']:.4g} ({data['phase']})"
+    @classmethod
+    def resume_note(cls, data):
+        return f"from the snapshot at ln t/t0 = {cls.resume_at(data)['ln_t']:.4g} ({data['phase']})"
 
     def resume(self, stage, sim, data):
         self.phase, self.rate, self.ramp_ln, self.ramp_time = data["phase"], data["rate"], data["ramp_ln"], \
             data["ramp_time"]
-        self.at = snapshot_from_json(sim, data["rested"])
+        self.at = snapshot_from_json(sim, data["resume_at"])
         stage.restart_from(sim, self.at, "keep")  # the uninterrupted ramp went on from it
 
     def results(self):
@@ -266,11 +279,17 @@ class Probe(ConstantRate):
         to): the snapshots, the loading's phase and ramp, the probes and settles so far."""
         return {"phase": self.phase, "rate": self.rate, "ramp_ln": self.ramp_ln, "ramp_time": self.ramp_time,
                 "snapshots": [snapshot_json(s) for s in self.snapshots], "probes": self.probe_results,
-                "settles": self.settles, "rested": snapshot_json(self.snapshots[-1])}
+                "settles": self.settles}
+
+    @staticmethod
+    def resume_at(data):
+        """The probe resumes from its last snapshot."""
+        return data["snapshots"][-1]
 
     @staticmethod
     def checkpoint_files(data):
-        return list(dict.fromkeys([data["rested"]["file"]] + [s["file"] for s in data["snapshots"]]))
+        snapshots = [s["file"] for s in data["snapshots"]]
+        return snapshots[-1:] + snapshots[:-1]
 
     def resume(self, stage, sim, data):
         self.phase, self.rate, self.ramp_ln, self.ramp_time = data["phase"], data["rate"], data["ramp_ln"], \
@@ -453,20 +472,20 @@ class Holds(LoadingSchedule):
 
     def checkpoint(self):
         """The holds so far, the bracket, the hold now and the state it resumes from
-        (``rested``): the rest the hold started from, or, once the hold has written a checkpoint
+        (``resume_at``): the rest the hold started from, or, once the hold has written a checkpoint
         of its own, that snapshot, with the rest a slide goes back to (``back_to``) and the slips
         at the hold's marks so far."""
         data = {"holds": self.holds, "lo": self.lo, "hi": self.hi, "hi_from": self.hi_from, "step_ln": self.step_ln,
                 "target": self.target, "ramp_time": self.ramp_time,
-                "rested_broken": self.rested_broken, "rested": snapshot_json(self.rested)}
+                "rested_broken": self.rested_broken, "resume_at": snapshot_json(self.rested)}
         if self.within is not None:
-            data.update(rested=snapshot_json(self.within), back_to=snapshot_json(self.rested),
+            data.update(resume_at=snapshot_json(self.within), back_to=snapshot_json(self.rested),
                         marks={repr(m): slips.tolist() for m, slips in self.marks.items()})
         return data
 
     @staticmethod
     def checkpoint_files(data):
-        return [data["rested"]["file"]] + ([data["back_to"]["file"]] if "back_to" in data else [])
+        return [data["resume_at"]["file"]] + ([data["back_to"]["file"]] if "back_to" in data else [])
 
     def progress(self, row):
         """The row's hold and the fraction of fibres that moved in it (the history's
@@ -488,11 +507,11 @@ class Holds(LoadingSchedule):
         if "back_to" in data:  # stopped within a hold, after its own checkpoint: the hold goes on from that
             self.rested = snapshot_from_json(sim, data["back_to"])
             self.start_hold(data["target"], data["ramp_time"])
-            self.within = snapshot_from_json(sim, data["rested"])
+            self.within = snapshot_from_json(sim, data["resume_at"])
             self.marks = {float(m): np.array(slips, dtype=float) for m, slips in data["marks"].items()}
             stage.restart_from(sim, self.within, "keep")  # the uninterrupted hold went on from it
             return
-        self.rested = snapshot_from_json(sim, data["rested"])
+        self.rested = snapshot_from_json(sim, data["resume_at"])
         self.start_hold(data["target"], data["ramp_time"])
         # after a rest the uninterrupted holds went on from it with the contacts' history they had
         went_on = bool(self.holds) and self.holds[-1]["outcome"] == "rests"

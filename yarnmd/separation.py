@@ -119,7 +119,7 @@ class ForceSeparation(Stage):
         state = self.schedule.checkpoint()
         if state is None:
             return None
-        at = state["rested"]  # taken since the last restart (or at it): its time and steps count
+        at = self.schedule.resume_at(state)  # taken since the last restart (or at it): its time and steps count
         return {"schedule": self.schedule.name,
                 "earlier_transits": self.earlier_transits + (at["time"] - self.start_time) / sim.beads.transit_time,
                 "earlier_steps": self.earlier_steps + at["step"] - self.start_step,
@@ -130,7 +130,7 @@ class ForceSeparation(Stage):
         and history, then the schedule's state, which restarts LAMMPS from its snapshot."""
         self.earlier_transits, self.earlier_steps = checkpoint["earlier_transits"], checkpoint["earlier_steps"]
         self.history = checkpoint["history"]
-        self.schedule.resume(self, sim, checkpoint["schedule_state"])
+        self.schedule.resume(self, sim, self.schedule.upgrade(checkpoint["schedule_state"]))
         self.t_half_sliding = checkpoint.get("t_half_sliding")  # restart_from set it to None
 
     def save_checkpoint(self, sim, replaces: Iterable[dict | None] = ()) -> None:
@@ -148,7 +148,7 @@ class ForceSeparation(Stage):
         def snapshots_of(data):
             if data.get("schedule") != self.schedule.name:
                 raise ValueError(f"it is a checkpoint of the {data.get('schedule')!r} schedule")
-            return self.schedule.checkpoint_files(data["schedule_state"])
+            return self.schedule.checkpoint_files(self.schedule.upgrade(data["schedule_state"]))
 
         data, self.resumed = self.checkpoint.read(snapshots_of)
         if data is not None:
