@@ -91,6 +91,22 @@ def test_n_100_is_judged_against_n_20_and_n_40_at_equal_h(summarize):
         assert r["ok"] is (r["against"] == 40)
 
 
+def test_each_friction_is_read_against_mu_m_0_5_of_its_own_n_at_equal_h(summarize):
+    """Fig. 2(c)'s collapse: mu_m = 1 on mu_m = 0.5's line passes; mu_m = 0.2 12 % above it fails;
+    a point outside mu_m = 0.5's H range is not judged, and N = 40 is not read against N = 20."""
+    half = _series(lambda n, h: 0.85 * h * (1.3 if n == 40 else 1))
+    one = _series(lambda n, h: 0.85 * h * (1.3 if n == 40 else 1), h=(1.5, 3.5)).assign(mu_m=1.0)
+    fifth = _series(lambda n, h: 0.85 * h * 1.12, n_values=(20,), h=(2.5, 5.0)).assign(mu_m=0.2)
+    rows = summarize.preset_friction(pd.concat([half, one, fifth]))
+    assert [(r["N"], r["mu_m"]) for r in rows] == [(20, 1.0), (20, 1.0), (20, 0.2), (20, 0.2), (40, 1.0), (40, 1.0)]
+    for r in rows:
+        if r["H"] == 5.0:  # beyond mu_m = 0.5's H = 4
+            assert r["ok"] is None and np.isnan(r["ratio"])
+        else:
+            assert r["ratio"] == pytest.approx(1.12 if r["mu_m"] == 0.2 else 1.0)
+            assert r["ok"] is (r["mu_m"] == 1.0)
+
+
 def test_the_preset_step_is_not_judged_outside_n_20s_h_range(summarize):
     points = pd.concat([_series(lambda n, h: 0.85 * h, n_values=(20,), h=(1.0, 2.0)),
                         _series(lambda n, h: 0.85 * h, n_values=(40,), h=(1.5, 2.5))])

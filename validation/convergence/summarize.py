@@ -439,6 +439,13 @@ def write_preset(df: pd.DataFrame) -> None:
         lines.append(f"| {r['N']} | {r['against']} | {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | "
                      f"{fmt(r['ln_against'])} | {fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} | "
                      f"{fmt(r['H_against_same_twist'])} | {fmt(r['ratio_same_twist'], digits=2)} |")
+    lines += ["", f"Fig. 2(c)'s collapse in H: each point at mu_m other than {REFERENCE_FRICTION:g} against the mu_m = "
+              f"{REFERENCE_FRICTION:g} series of its N at its H (interpolated linearly; - outside its range), and "
+              f"within {STEP_TOLERANCE:.0%}:", "",
+              f"| N | mu_m | turns | H | ln | mu_m = {REFERENCE_FRICTION:g} at that H | ratio | within 10 % |", "|---" * 8 + "|"]
+    for r in preset_friction(sub):
+        lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | "
+                     f"{fmt(r['ln_reference'])} | {fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} |")
     seeds = preset_seeds(df[df["setting"].str.fullmatch(re.escape(PRESET) + r"(_seed=\d+)?")])  # not other changes
     if seeds:
         lines += ["", "Over the seeds (seed 1 above, 2 and 3 from sweep_fig2c_preset_seeds.toml; the seed draws the "
@@ -507,6 +514,24 @@ def preset_step(sub: pd.DataFrame) -> list[dict]:
                                  "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE),
                                  "H_against_same_twist": same["H"].iloc[0] if len(same) else np.nan,
                                  "ratio_same_twist": r.ln / same["ln"].iloc[0] if len(same) else np.nan})
+    return rows
+
+
+REFERENCE_FRICTION = 0.5  # the study's mu_m, whose series the other frictions are read against
+
+
+def preset_friction(sub: pd.DataFrame) -> list[dict]:
+    """Each point of mu_m other than REFERENCE_FRICTION against the REFERENCE_FRICTION series of
+    the same N at its H (``at_equal_h``), and whether the two are within STEP_TOLERANCE (None
+    outside that series' H range): fig. 2(c) puts every mu_m on one line in H."""
+    rows = []
+    for n, g in sub.groupby("N"):
+        reference = g[g["mu_m"] == REFERENCE_FRICTION]
+        for r in g[g["mu_m"] != REFERENCE_FRICTION].itertuples():
+            equal = at_equal_h(reference, r.H)
+            ratio = r.ln / equal
+            rows.append({"N": int(n), "mu_m": r.mu_m, "turns": r.turns, "H": r.H, "ln": r.ln, "ln_reference": equal,
+                         "ratio": ratio, "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE)})
     return rows
 
 
