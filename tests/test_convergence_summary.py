@@ -107,6 +107,24 @@ def test_each_friction_is_read_against_mu_m_0_5_of_its_own_n_at_equal_h(summariz
             assert r["ok"] is (r["mu_m"] == 1.0)
 
 
+def test_the_bump_angle_is_read_back_from_the_alpha_ratio_it_makes(summarize):
+    """A friction tan(atan mu_m + beta): at mu_m = 0.2 and 0.5 series made with beta = 4 degrees
+    the ratio of their alphas gives beta back; at beta = 0 it gives 0 and a ratio of 1; at
+    mu_m = 1 (above the reference) no angle is read."""
+    assert summarize.bump_ratio(0.0, 0.2) == pytest.approx(1.0)
+    assert summarize.bump_ratio(6.0, 0.2) == pytest.approx((np.tan(np.arctan(0.2) + np.radians(6)) / 0.2)
+                                                           / (np.tan(np.arctan(0.5) + np.radians(6)) / 0.5))
+    for beta in (0.0, 4.0):
+        law = lambda mu: lambda n, h: h * np.tan(np.arctan(mu) + np.radians(beta)) / mu  # noqa: E731
+        series = [_series(law(mu), n_values=(20,)).assign(mu_m=mu) for mu in (0.2, 0.5, 1.0)]
+        rows = summarize.friction_alphas(summarize.preset_fits(pd.concat(series)))
+        fifth, one = rows
+        assert (fifth["mu_m"], one["mu_m"]) == (0.2, 1.0)
+        assert fifth["beta"] == pytest.approx(beta, abs=1e-6) and np.isnan(one["beta"])
+        assert fifth["ratio"] == pytest.approx(summarize.bump_ratio(beta, 0.2))
+    assert np.isnan(summarize.bump_angle(2.0, 0.2))  # no beta within the range gives it
+
+
 def test_the_preset_step_is_not_judged_outside_n_20s_h_range(summarize):
     points = pd.concat([_series(lambda n, h: 0.85 * h, n_values=(20,), h=(1.0, 2.0)),
                         _series(lambda n, h: 0.85 * h, n_values=(40,), h=(1.5, 2.5))])

@@ -446,6 +446,19 @@ def write_preset(df: pd.DataFrame) -> None:
     for r in preset_friction(sub):
         lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | "
                      f"{fmt(r['ln_reference'])} | {fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} |")
+    lines += ["", f"Bumps as a friction of their own: if a fibre sliding over bumps of slope beta met tan(atan mu_m "
+              f"+ beta) in place of mu_m, ln/H would grow by tan(atan mu_m + beta)/mu_m, more at small mu_m. Each "
+              f"series' alpha through 0 over mu_m = {REFERENCE_FRICTION:g}'s of its N (+- from the two standard "
+              f"errors), the beta that ratio needs (+- from its error; - where no beta in [{BETA_RANGE[0]:g}, "
+              f"{BETA_RANGE[1]:g}] degrees gives it), and the ratio at beta = {BETA_D2:g} degrees, eq. 5's fit at "
+              f"N = 20 with l = d/2 (5.7 to 6.4 degrees at mu_m = 1, 0.5 and 0.2). Above mu_m = "
+              f"{REFERENCE_FRICTION:g} no beta moves the ratio by more than 4 %: the test is the smaller mu_m's.", "",
+              f"| N | mu_m | alpha | alpha at mu_m = {REFERENCE_FRICTION:g} | ratio | beta (degrees) | ratio at "
+              f"beta = {BETA_D2:g} |", "|---" * 7 + "|"]
+    for r in friction_alphas(fit_rows):
+        lines.append(f"| {r['N']} | {r['mu_m']:g} | {fmt(r['alpha'], r['alpha_se'])} | {fmt(r['alpha_reference'])} | "
+                     f"{fmt(r['ratio'], r['ratio_se'])} | {fmt(r['beta'], r['beta_se'], digits=1)} | "
+                     f"{fmt(r['ratio_d2'])} |")
     seeds = preset_seeds(df[df["setting"].str.fullmatch(re.escape(PRESET) + r"(_seed=\d+)?")])  # not other changes
     if seeds:
         lines += ["", "Over the seeds (seed 1 above, 2 and 3 from sweep_fig2c_preset_seeds.toml; the seed draws the "
@@ -532,6 +545,54 @@ def preset_friction(sub: pd.DataFrame) -> list[dict]:
             ratio = r.ln / equal
             rows.append({"N": int(n), "mu_m": r.mu_m, "turns": r.turns, "H": r.H, "ln": r.ln, "ln_reference": equal,
                          "ratio": ratio, "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE)})
+    return rows
+
+
+# degrees; over BETA_RANGE bump_ratio is monotonic in beta at mu_m = 0.2 and 1 (at mu_m = 1 it
+# bottoms out at 0.963 near 9 degrees and rises again: above mu_m = 0.5 the test has little power)
+BETA_D2, BETA_RANGE = 6.0, (-10.0, 9.0)
+
+
+def bump_ratio(beta: float, mu: float, reference: float = REFERENCE_FRICTION) -> float:
+    """ln/H at friction ``mu`` over ln/H at ``reference`` if both met tan(atan mu + beta)."""
+    b = math.radians(beta)
+    return (math.tan(math.atan(mu) + b) / mu) / (math.tan(math.atan(reference) + b) / reference)
+
+
+def bump_angle(ratio: float, mu: float) -> float:
+    """The beta (degrees, within BETA_RANGE) with ``bump_ratio(beta, mu) == ratio``; NaN if none.
+    The ratio is monotonic in beta over that range (rising for mu < REFERENCE_FRICTION)."""
+    lo, hi = BETA_RANGE
+    f = lambda b: bump_ratio(b, mu) - ratio  # noqa: E731
+    if not np.isfinite(ratio) or f(lo) * f(hi) > 0:
+        return float("nan")
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
+    return (lo + hi) / 2
+
+
+def friction_alphas(fit_rows: list[dict]) -> list[dict]:
+    """Per N and mu_m other than REFERENCE_FRICTION: its alpha (through 0) over the reference's,
+    with the ratio's error from the two standard errors, the bump angle that ratio needs
+    (``bump_angle``, below the reference only; its error where the ratio +- its error both give
+    one), and the ratio
+    bumps of BETA_D2 would give."""
+    rows = []
+    by = {(f["N"], f["mu_m"]): f for f in fit_rows}
+    for (n, mu), f in by.items():
+        ref = by.get((n, REFERENCE_FRICTION))
+        if mu == REFERENCE_FRICTION or ref is None or np.isnan(f["alpha"]) or np.isnan(ref["alpha"]):
+            continue
+        ratio = f["alpha"] / ref["alpha"]
+        ratio_se = ratio * math.hypot(f["alpha_se"] / f["alpha"], ref["alpha_se"] / ref["alpha"])
+        below = mu < REFERENCE_FRICTION  # above it the ratio hardly moves with beta: no angle read
+        beta = bump_angle(ratio, mu) if below else float("nan")
+        ends = [bump_angle(ratio + k * ratio_se, mu) if below else float("nan") for k in (-1, 1)]
+        rows.append({"N": int(n), "mu_m": mu, "alpha": f["alpha"], "alpha_se": f["alpha_se"],
+                     "alpha_reference": ref["alpha"], "ratio": ratio, "ratio_se": ratio_se, "beta": beta,
+                     "beta_se": abs(ends[1] - ends[0]) / 2 if np.all(np.isfinite(ends)) else float("nan"),
+                     "ratio_d2": bump_ratio(BETA_D2, mu)})
     return rows
 
 
