@@ -265,6 +265,35 @@ def test_the_readme_quotes_the_preset_fits_and_step():
     assert float(sigmas) == pytest.approx((float(ratio[1]) - 1) / float(ratio[2]), abs=0.25)
 
 
+def test_the_readme_quotes_the_preset_frictions_from_preset_md():
+    """Fig. 2(c)'s collapse in mu_m at N = 20 under the preset: the alphas, free slopes and
+    intercepts, the ratios to mu_m = 0.5 at equal H, and the bump angle the README quotes are
+    validation/convergence/preset.md's."""
+    preset = (ROOT / "validation" / "convergence" / "preset.md").read_text()
+    text = " ".join(readme().split())
+    fit = {mu: groups for mu, *groups in re.findall(
+        r"^\| 20 \| (0\.2|0\.5|1) \| \d+ \| [0-9.-]+ \| ([0-9.]+) \+- ([0-9.]+) \| ([0-9.]+) \+- [0-9.]+ \| "
+        r"(-?[0-9.]+) \+- [0-9.]+ \|", preset, flags=re.M)}
+    assert (f"alpha {fit['0.2'][0]} +- {fit['0.2'][1]} and {fit['1'][0]} +- {fit['1'][1]} against {fit['0.5'][0]} +- "
+            f"{fit['0.5'][1]}; free slopes {fit['0.2'][2]}, {fit['1'][2]} and {fit['0.5'][2]}, intercepts "
+            f"{fit['0.2'][3]}, {fit['1'][3]} and {fit['0.5'][3]})") in text
+    rows = re.findall(r"^\| 20 \| (0\.2|1) \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.]+ \| ([0-9.]+) \| (yes|no) \|$",
+                      preset, flags=re.M)
+    low = [(h, ratio) for _, h, ratio, ok in rows if ok == "no"]
+    high = [float(ratio) for _, h, ratio, ok in rows if ok == "yes"]
+    assert len(low) == 3 and len(high) == 4
+    assert f"at equal H only from H = {min(float(h) for _, h, _, ok in rows if ok == 'yes'):.2f} up" in text
+    assert f"({min(high):.2f} to {max(high):.2f} times mu_m = 0.5)" in text
+    h = [f"{float(x):.2f}" for x, _ in low]
+    assert (f"at H = {h[0]}, {h[1]} and {h[2]} they lie {low[0][1]}, {low[1][1]} and "
+            f"{low[2][1]} times it") in text
+    bump = re.search(r"^\| 20 \| 0\.2 \| [0-9.]+ \+- [0-9.]+ \| [0-9.]+ \| ([0-9.]+) \+- ([0-9.]+) \| "
+                     r"(-?[0-9.]+) \+- ([0-9.]+) \| ([0-9.]+) \|$", preset, flags=re.M)
+    ratio, ratio_se, beta, beta_se, at_d2 = bump.groups()
+    assert (f"lift mu_m = 0.2's alpha over mu_m = 0.5's to {float(at_d2):.2f} at eq. 5's 6 degrees of d/2; it is "
+            f"{ratio} +- {ratio_se}, beta = {beta} +- {beta_se} degrees") in text
+
+
 def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
     """The rises of ln(t_M / t_0) with the free ends' tension doubled, and the range of B, that the
     README quotes are validation/convergence/free_ends.md's."""
