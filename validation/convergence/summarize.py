@@ -562,22 +562,19 @@ def bump_ratio(beta: float, mu: float, reference: float = REFERENCE_FRICTION) ->
 def bump_angle(ratio: float, mu: float) -> float:
     """The beta (degrees, within BETA_RANGE) with ``bump_ratio(beta, mu) == ratio``; NaN if none.
     The ratio is monotonic in beta over that range (rising for mu < REFERENCE_FRICTION)."""
-    lo, hi = BETA_RANGE
+    from scipy.optimize import brentq  # scipy comes with MDAnalysis
+
     f = lambda b: bump_ratio(b, mu) - ratio  # noqa: E731
-    if not np.isfinite(ratio) or f(lo) * f(hi) > 0:
+    if not np.isfinite(ratio) or f(BETA_RANGE[0]) * f(BETA_RANGE[1]) > 0:
         return float("nan")
-    for _ in range(60):
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
-    return (lo + hi) / 2
+    return brentq(f, *BETA_RANGE, xtol=1e-9)
 
 
 def friction_alphas(fit_rows: list[dict]) -> list[dict]:
     """Per N and mu_m other than REFERENCE_FRICTION: its alpha (through 0) over the reference's,
     with the ratio's error from the two standard errors, the bump angle that ratio needs
     (``bump_angle``, below the reference only; its error where the ratio +- its error both give
-    one), and the ratio
-    bumps of BETA_D2 would give."""
+    one), and the ratio bumps of BETA_D2 would give."""
     rows = []
     by = {(f["N"], f["mu_m"]): f for f in fit_rows}
     for (n, mu), f in by.items():
