@@ -197,7 +197,7 @@ class ConstantRate(LoadingSchedule):
     def resume(self, stage, sim, data):
         self.phase, self.rate, self.ramp_ln, self.ramp_time = data["phase"], data["rate"], data["ramp_ln"], \
             data["ramp_time"]
-        self.at = snapshot_from_json(sim, data["resume_at"])
+        self.at = snapshot_from_json(sim, self.resume_at(data))
         stage.restart_from(sim, self.at, "keep")  # the uninterrupted ramp went on from it
 
     def results(self):

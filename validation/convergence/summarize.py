@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import brentq  # scipy comes with MDAnalysis
 
 from yarnmd.fits import line_fit, slope_through_origin
 from yarnmd.sweep import load_sweep
@@ -562,8 +563,6 @@ def bump_ratio(beta: float, mu: float, reference: float = REFERENCE_FRICTION) ->
 def bump_angle(ratio: float, mu: float) -> float:
     """The beta (degrees, within BETA_RANGE) with ``bump_ratio(beta, mu) == ratio``; NaN if none.
     The ratio is monotonic in beta over that range (rising for mu < REFERENCE_FRICTION)."""
-    from scipy.optimize import brentq  # scipy comes with MDAnalysis
-
     f = lambda b: bump_ratio(b, mu) - ratio  # noqa: E731
     if not np.isfinite(ratio) or f(BETA_RANGE[0]) * f(BETA_RANGE[1]) > 0:
         return float("nan")

@@ -5,7 +5,7 @@
 Reads every finished point under runs/points/ (the d/2 numerics, sweep.toml and sweep_2.toml)
 and runs_preset/points/ (``--preset paper``, sweep_preset.toml), groups them into series by
 (numerics, N, seed, grip speed), prints a table per series and the checks: the untwisted yarn (A(0) = 1),
-the quasi-static check (half the grip speed at 2 turns) and the scatter between two
+the quasi-static check (each other grip speed at 2 turns against the root's reference speed) and the scatter between two
 arrangements of fibre ends (seeds 1 and 2). H uses mu = 1.13 mu_m, the measured twist per
 fibre length and the measured R. Writes table.md, summary.csv and fig4_staple.png/.pdf.
 """
