@@ -125,6 +125,28 @@ def test_the_bump_angle_is_read_back_from_the_alpha_ratio_it_makes(summarize):
     assert np.isnan(summarize.bump_angle(2.0, 0.2))  # no beta within the range gives it
 
 
+def test_the_equivalent_h_reads_bumps_back_through_an_intercept_and_a_bend(summarize):
+    """mu_m = 0.5's series with an intercept of 0.7 and a bend, and mu_m = 0.2 made from it with
+    bumps of 4 degrees (ln_0.2(H) = ln_0.5(k H)): every point's k, and beta, come back, where
+    the alphas through the origin, read over the two series' different H windows, do not."""
+    reference = pd.DataFrame({"N": 40, "mu_m": 0.5, "turns": range(5), "H": [1.0, 1.5, 2.5, 3.5, 4.5],
+                              "ln": [1.6, 2.2, 3.1, 3.8, 4.2]})
+    k = summarize.bump_ratio(4.0, 0.2)
+    h = np.array([0.9, 1.3, 2.2])
+    fifth = pd.DataFrame({"N": 40, "mu_m": 0.2, "turns": range(3), "H": h,
+                          "ln": np.interp(k * h, reference["H"], reference["ln"])})
+    rows = summarize.preset_friction(pd.concat([reference, fifth]))
+    assert [r["k"] for r in rows] == pytest.approx([k] * 3) and [r["beta"] for r in rows] == pytest.approx([4.0] * 3)
+    (mean,) = summarize.friction_equivalents(rows)
+    assert (mean["points"], mean["k"], mean["beta"]) == (3, pytest.approx(k), pytest.approx(4.0))
+    alphas = summarize.friction_alphas(summarize.preset_fits(pd.concat([reference, fifth])))
+    # the intercept weighs more at mu_m = 0.2's smaller H: 1.44 against 1.16, more than 6 degrees give
+    assert alphas[0]["ratio"] > summarize.bump_ratio(summarize.BETA_D2, 0.2) > k
+    # a ln beyond the reference's range, or a reference that does not rise, gives no H'
+    assert np.isnan(summarize.equivalent_h(reference, 4.5)) and np.isnan(summarize.equivalent_h(reference, 1.5))
+    assert np.isnan(summarize.equivalent_h(reference.assign(ln=[1.6, 2.2, 2.1, 3.8, 4.2]), 3.0))
+
+
 def test_the_preset_step_is_not_judged_outside_n_20s_h_range(summarize):
     points = pd.concat([_series(lambda n, h: 0.85 * h, n_values=(20,), h=(1.0, 2.0)),
                         _series(lambda n, h: 0.85 * h, n_values=(40,), h=(1.5, 2.5))])

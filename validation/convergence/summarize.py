@@ -444,7 +444,8 @@ def write_preset(df: pd.DataFrame) -> None:
               f"{REFERENCE_FRICTION:g} series of its N at its H (interpolated linearly; - outside its range), and "
               f"within {STEP_TOLERANCE:.0%}:", "",
               f"| N | mu_m | turns | H | ln | mu_m = {REFERENCE_FRICTION:g} at that H | ratio | within 10 % |", "|---" * 8 + "|"]
-    for r in preset_friction(sub):
+    friction_rows = preset_friction(sub)
+    for r in friction_rows:
         lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | "
                      f"{fmt(r['ln_reference'])} | {fmt(r['ratio'], digits=2)} | {verdict(r['ok'])} |")
     lines += ["", f"Bumps as a friction of their own: if a fibre sliding over bumps of slope beta met tan(atan mu_m "
@@ -460,6 +461,21 @@ def write_preset(df: pd.DataFrame) -> None:
         lines.append(f"| {r['N']} | {r['mu_m']:g} | {fmt(r['alpha'], r['alpha_se'])} | {fmt(r['alpha_reference'])} | "
                      f"{fmt(r['ratio'], r['ratio_se'])} | {fmt(r['beta'], r['beta_se'], digits=1)} | "
                      f"{fmt(r['ratio_d2'])} |")
+    lines += ["", f"The same test point by point, free of the intercept and the bend: H' is the H at which the "
+              f"mu_m = {REFERENCE_FRICTION:g} series of the point's N reaches the point's ln (interpolated linearly; - "
+              f"outside its ln range). Bumps of slope beta would make k = H'/H equal the ratio above at every point "
+              f"(1 without them), whatever the shape of that series; beta is the angle k needs (below mu_m = "
+              f"{REFERENCE_FRICTION:g} only).", "",
+              "| N | mu_m | turns | H | ln | H' | k = H'/H | beta (degrees) |", "|---" * 8 + "|"]
+    for r in friction_rows:
+        lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | "
+                     f"{fmt(r['H_equivalent'])} | {fmt(r['k'])} | {fmt(r['beta'], digits=1)} |")
+    lines += ["", "Per series, the mean k over its points with an H' (+- its standard error) and the beta of the "
+              f"mean, against the k that beta = {BETA_D2:g} degrees would give:", "",
+              f"| N | mu_m | points | k, mean | beta (degrees) | k at beta = {BETA_D2:g} |", "|---" * 6 + "|"]
+    for r in friction_equivalents(friction_rows):
+        lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['points']} | {fmt(r['k'], r['k_se'])} | "
+                     f"{fmt(r['beta'], r['beta_se'], digits=1)} | {fmt(r['k_d2'])} |")
     seeds = preset_seeds(df[df["setting"].str.fullmatch(re.escape(PRESET) + r"(_seed=\d+)?")])  # not other changes
     if seeds:
         lines += ["", "Over the seeds (seed 1 above, 2 and 3 from sweep_fig2c_preset_seeds.toml; the seed draws the "
@@ -537,16 +553,54 @@ REFERENCE_FRICTION = 0.5  # the study's mu_m, whose series the other frictions a
 def preset_friction(sub: pd.DataFrame) -> list[dict]:
     """Each point of mu_m other than REFERENCE_FRICTION against the REFERENCE_FRICTION series of
     the same N at its H (``at_equal_h``), and whether the two are within STEP_TOLERANCE (None
-    outside that series' H range): fig. 2(c) puts every mu_m on one line in H."""
+    outside that series' H range): fig. 2(c) puts every mu_m on one line in H. Also the H at
+    which that series reaches the point's ln (``equivalent_h``), its ratio k to the point's H, and
+    the bump angle k needs (``bump_angle``; below the reference only)."""
     rows = []
     for n, g in sub.groupby("N"):
         reference = g[g["mu_m"] == REFERENCE_FRICTION]
         for r in g[g["mu_m"] != REFERENCE_FRICTION].itertuples():
             equal = at_equal_h(reference, r.H)
             ratio = r.ln / equal
+            h_equivalent = equivalent_h(reference, r.ln)
+            k = h_equivalent / r.H
             rows.append({"N": int(n), "mu_m": r.mu_m, "turns": r.turns, "H": r.H, "ln": r.ln, "ln_reference": equal,
-                         "ratio": ratio, "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE)})
+                         "ratio": ratio, "ok": None if np.isnan(ratio) else bool(abs(ratio - 1) <= STEP_TOLERANCE),
+                         "H_equivalent": h_equivalent, "k": k,
+                         "beta": bump_angle(k, r.mu_m) if r.mu_m < REFERENCE_FRICTION else float("nan")})
     return rows
+
+
+def equivalent_h(reference: pd.DataFrame, ln: float) -> float:
+    """The H at which the series ``reference`` (columns H, ln) reaches ``ln``, linear between its
+    two nearest points; NaN outside its ln range, below two points, or where its ln does not rise
+    with H (the inverse would not be one H)."""
+    reference = reference.sort_values("H")
+    lns = reference["ln"].to_numpy()
+    if len(lns) < 2 or np.any(np.diff(lns) <= 0) or not lns[0] <= ln <= lns[-1]:
+        return float("nan")
+    return float(np.interp(ln, lns, reference["H"].to_numpy()))
+
+
+def friction_equivalents(rows: list[dict]) -> list[dict]:
+    """Per N and mu_m, over its points with an equivalent H (``preset_friction``): the mean k with
+    its standard error (ddof 1; NaN below two points) and the bump angle of the mean (below the
+    reference only). Bumps of slope beta make every point's k ``bump_ratio(beta, mu_m)`` whatever
+    the shape of the reference series, its intercept and bend included."""
+    out = []
+    frame = pd.DataFrame(rows)
+    if frame.empty:
+        return out
+    for (n, mu), g in frame.dropna(subset=["k"]).groupby(["N", "mu_m"]):
+        k = g["k"].to_numpy()
+        se = k.std(ddof=1) / np.sqrt(len(k)) if len(k) >= 2 else float("nan")
+        below = mu < REFERENCE_FRICTION
+        ends = [bump_angle(k.mean() + s * se, mu) if below else float("nan") for s in (-1, 1)]
+        out.append({"N": int(n), "mu_m": mu, "points": len(k), "k": k.mean(), "k_se": se,
+                    "beta": bump_angle(k.mean(), mu) if below else float("nan"),
+                    "beta_se": abs(ends[1] - ends[0]) / 2 if np.all(np.isfinite(ends)) else float("nan"),
+                    "k_d2": bump_ratio(BETA_D2, mu)})
+    return out
 
 
 # degrees; over BETA_RANGE bump_ratio is monotonic in beta at mu_m = 0.2 and 1 (at mu_m = 1 it
