@@ -200,7 +200,7 @@ def test_a_point_with_its_free_ends_at_twice_t0_is_read_over_their_tension(summa
     """ln in the convergence tables is over the free ends' tension, the paper's T_0: result.json's
     ln(T_M / T_0) less ln(free_end_tension); a point at the default keeps its ln."""
     result = {"status": "done", "N": 20, "H_mu_m": 2.8, "ln_T_M_over_T0": 3.85, "theta_turns": 3.1, "mu_m": 0.5,
-              "wall_time_s": {"stretch": 1, "twist": 30, "separate": 90},
+              "R": 2.4e-3, "geometry": {"nominal_radius_m": 2.5e-3}, "wall_time_s": {"stretch": 1, "twist": 30, "separate": 90},
               "stages": {"separate": {}},
               "config": {"protocol": {"twist_turns": 3.02, "free_end_tension": 2.0, "prestrain": 1e-3},
                          "yarn": {"bead_spacing": 5e-4, "fibre_diameter": 1e-3, "seed": 1}}}

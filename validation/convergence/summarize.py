@@ -71,7 +71,8 @@ def point_row(folder: Path, setting: str) -> dict | None:
             "bracket": r["stages"]["separate"].get("holds_bracket_ln_t"),
             "holds": r["stages"]["separate"].get("holds"),
             "l_over_d": r["config"]["yarn"]["bead_spacing"] / r["config"]["yarn"]["fibre_diameter"],
-            "seed": r["config"]["yarn"]["seed"], "point": folder.name}
+            "seed": r["config"]["yarn"]["seed"], "point": folder.name,
+            "R": r["R"], "R_nominal": r["geometry"]["nominal_radius_m"], "d": r["config"]["yarn"]["fibre_diameter"]}
 
 
 #: fig. 2(c)'s runs of the base series at half the rate, 0.01 per L/c (the rate's first step)
@@ -476,6 +477,22 @@ def write_preset(df: pd.DataFrame) -> None:
     for r in friction_equivalents(friction_rows):
         lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['points']} | {fmt(r['k'], r['k_se'])} | "
                      f"{fmt(r['beta'], r['beta_se'], digits=1)} | {fmt(r['k_d2'])} |")
+    lines += ["", "The step in N with H read from other radii (H scales with R): the measured R, the uniform disc "
+              "with the second moment of the bead centres after the twist (yarnmd.measure, every table above); the "
+              "nominal a sqrt(N / phi); and the outer surface R + d/2. Each N = 40 point over N = 20 at its H:", "",
+              "| mu_m | turns | R / nominal, N = 20 (mean) | R / nominal, N = 40 | ratio, measured R | ratio, nominal R | "
+              "ratio, R + d/2 |", "|---" * 7 + "|"]
+    radii = {name: preset_step(sub.assign(H=sub["H"] * scale / sub["R"])) for name, scale in
+             (("measured", sub["R"]), ("nominal", sub["R_nominal"]), ("outer", sub["R"] + sub["d"] / 2))}
+    low_share = (sub["R"] / sub["R_nominal"])[sub["N"] == 20]
+    for k, r in enumerate(radii["measured"]):
+        if (r["N"], r["against"]) != (40, 20):
+            continue
+        share = sub[(sub["N"] == 40) & (sub["mu_m"] == r["mu_m"]) & (sub["turns"] == r["turns"])]
+        lines.append(f"| {r['mu_m']:g} | {r['turns']} | {low_share.mean():.3f} | "
+                     f"{(share['R'] / share['R_nominal']).iloc[0]:.3f} | "
+                     + " | ".join(fmt(radii[name][k]["ratio"], digits=2) for name in ("measured", "nominal", "outer"))
+                     + " |")
     seeds = preset_seeds(df[df["setting"].str.fullmatch(re.escape(PRESET) + r"(_seed=\d+)?")])  # not other changes
     if seeds:
         lines += ["", "Over the seeds (seed 1 above, 2 and 3 from sweep_fig2c_preset_seeds.toml; the seed draws the "
