@@ -147,6 +147,20 @@ def test_the_equivalent_h_reads_bumps_back_through_an_intercept_and_a_bend(summa
     assert np.isnan(summarize.equivalent_h(reference.assign(ln=[1.6, 2.2, 2.1, 3.8, 4.2]), 3.0))
 
 
+def test_the_collapse_without_s_sets_each_point_beside_its_grips_twin(summarize):
+    """A no-s mu_m = 0.2 point on the no-s mu_m = 0.5 line gives a ratio of 1 at its H, set beside
+    the ratio its twin with the grips had (1.14); a point outside the reference's H gives '-'."""
+    no_s = pd.concat([_series(lambda n, h: 0.7 * h, n_values=(20,)),
+                      pd.DataFrame([{"N": 20, "mu_m": 0.2, "turns": 2.4, "H": 1.5, "ln": 1.05},
+                                    {"N": 20, "mu_m": 0.2, "turns": 3.38, "H": 0.5, "ln": 0.3}])])
+    grips = [{"N": 20, "mu_m": 0.2, "turns": 2.4, "H": 1.6, "ln": 1.9, "ratio": 1.14}]
+    table = [line for line in summarize.collapse_without_s(no_s, grips) if line.startswith("| 20 | 0.2 |")]
+    assert table == ["| 20 | 0.2 | 2 | 0.50-1.50 | 0.690 +- 0.030 | - | - |",
+                     "| 20 | 0.2 | 2.4 | 1.500 | 1.050 | 1.050 | 1.00 | 1.000 | 1.600 | 1.900 | 1.14 |",
+                     "| 20 | 0.2 | 3.38 | 0.500 | 0.300 | - | - | - | - | - | - |"]
+    assert summarize.collapse_without_s(no_s.iloc[:0], grips) == []
+
+
 def test_the_preset_step_is_not_judged_outside_n_20s_h_range(summarize):
     points = pd.concat([_series(lambda n, h: 0.85 * h, n_values=(20,), h=(1.0, 2.0)),
                         _series(lambda n, h: 0.85 * h, n_values=(40,), h=(1.5, 2.5))])

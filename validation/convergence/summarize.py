@@ -86,6 +86,8 @@ FIG2C_CHANGES = {"packing_fraction=0.9_d5637777": "packing_fraction=0.9"}
 #: the holds of 40 L/c at prestrain 1e-4 with l = d/3: `--preset paper`'s numerics since stop 31
 #: (sweep_prestrain_holds_d3.toml's point is the preset's, config hash and all)
 PRESET = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.000333333"
+#: the preset with the free ends' s taken away (sweep_free_ends_preset.toml)
+NO_S = f"{PRESET}_twist_hold=grips_no_s"
 #: the same with l = d/4, the preset until stop 31
 D4_HOLDS = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.00025"
 #: points whose folder names do not say what they change: sweep_fig2c_preset.toml's (the preset;
@@ -93,7 +95,7 @@ D4_HOLDS = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.
 SWEEP_SETTINGS = ({p.name: PRESET for p in load_sweep(HERE / "sweep_fig2c_preset.toml").points()}
                   | {p.name: f"{PRESET}_seed={p.config.yarn.seed}"
                      for p in load_sweep(HERE / "sweep_fig2c_preset_seeds.toml").points()}
-                  | {p.name: (f"{PRESET}_twist_hold=grips_no_s" if p.config.protocol.twist_hold == "grips_no_s"
+                  | {p.name: (NO_S if p.config.protocol.twist_hold == "grips_no_s"
                              else PRESET + (f"_seed={p.config.yarn.seed}" if p.config.yarn.seed != 1 else "")
                              + f"_free_end_tension={p.config.protocol.free_end_tension:g}")
                      for p in load_sweep(HERE / "sweep_free_ends_preset.toml").points()}
@@ -477,6 +479,7 @@ def write_preset(df: pd.DataFrame) -> None:
     for r in friction_equivalents(friction_rows):
         lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['points']} | {fmt(r['k'], r['k_se'])} | "
                      f"{fmt(r['beta'], r['beta_se'], digits=1)} | {fmt(r['k_d2'])} |")
+    lines += collapse_without_s(df[df["setting"] == NO_S], friction_rows)
     lines += ["", "The step in N with H read from other radii (H scales with R): the measured R, the uniform disc "
               "with the second moment of the bead centres after the twist (yarnmd.measure, every table above); the "
               "nominal a sqrt(N / phi); and the outer surface R + d/2. Each N = 40 point over N = 20 at its H:", "",
@@ -506,6 +509,35 @@ def write_preset(df: pd.DataFrame) -> None:
                          f"{fmt(r['ratio'], r['ratio_se'], digits=2)} |")
     (HERE / "preset.md").write_text("\n".join(lines) + "\n")
     plot_preset(sub, pd.DataFrame(fit_rows))
+
+
+def collapse_without_s(no_s: pd.DataFrame, grips_rows: list[dict]) -> list[str]:
+    """preset.md's lines on fig. 2(c)'s collapse in mu_m with the free ends' s taken away
+    (``no_s``, setting NO_S): its fits per N and mu_m, and each point of mu_m other than the
+    reference against the reference's no-s series at equal H (``preset_friction``), beside the
+    same point's ratio with the grips (``grips_rows``, ``preset_friction`` of the preset)."""
+    if no_s.empty:
+        return []
+    lines = ["", "Without the free ends' s (`twist_hold = \"grips_no_s\"`, sweep_free_ends_preset.toml; one change "
+             "from each point above): fits against H per N and mu_m,", "",
+             "| N | mu_m | points | H range | alpha (through 0) | slope (free) | intercept (free) |", "|---" * 7 + "|"]
+    for f in preset_fits(no_s.sort_values(["N", "mu_m", "H"])):
+        lines.append(f"| {f['N']} | {f['mu_m']:g} | {f['points']} | {f['H_min']:.2f}-{f['H_max']:.2f} | "
+                     f"{fmt(f['alpha'], f['alpha_se'])} | {fmt(f['slope'], f['slope_se'])} | "
+                     f"{fmt(f['intercept'], f['intercept_se'])} |")
+    grips = {(r["N"], r["mu_m"], r["turns"]): r for r in grips_rows}
+    lines += ["", f"and each point at mu_m other than {REFERENCE_FRICTION:g} against the mu_m = {REFERENCE_FRICTION:g} "
+              f"series without s at its H (- outside its range), beside the same twist with the grips (the table "
+              f"above): if the free ends' s, which grows with theta and not with mu_m theta^2, breaks the collapse, "
+              f"the ratio without s is nearer 1.", "",
+              "| N | mu_m | turns | H | ln | mu_m = 0.5 at that H | ratio | k = H'/H | with the grips: H | ln | ratio |",
+              "|---" * 11 + "|"]
+    for r in preset_friction(no_s.sort_values(["N", "mu_m", "H"])):
+        g = grips.get((r["N"], r["mu_m"], r["turns"]), {})
+        lines.append(f"| {r['N']} | {r['mu_m']:g} | {r['turns']} | {r['H']:.3f} | {r['ln']:.3f} | "
+                     f"{fmt(r['ln_reference'])} | {fmt(r['ratio'], digits=2)} | {fmt(r['k'])} | "
+                     f"{fmt(g.get('H'))} | {fmt(g.get('ln'))} | {fmt(g.get('ratio'), digits=2)} |")
+    return lines
 
 
 def preset_seeds(every: pd.DataFrame) -> list[dict]:
