@@ -156,8 +156,8 @@ def test_the_collapse_without_s_sets_each_point_beside_its_grips_twin(summarize)
     grips = [{"N": 20, "mu_m": 0.2, "turns": 2.4, "H": 1.6, "ln": 1.9, "ratio": 1.14}]
     table = [line for line in summarize.collapse_without_s(no_s, grips) if line.startswith("| 20 | 0.2 |")]
     assert table == ["| 20 | 0.2 | 2 | 0.50-1.50 | 0.690 +- 0.030 | - | - |",
-                     "| 20 | 0.2 | 2.4 | 1.500 | 1.050 | 1.050 | 1.00 | 1.000 | 1.600 | 1.900 | 1.14 |",
-                     "| 20 | 0.2 | 3.38 | 0.500 | 0.300 | - | - | - | - | - | - |"]
+                     "| 20 | 0.2 | 3.38 | 0.500 | 0.300 | - | - | - | - | - | - |",
+                     "| 20 | 0.2 | 2.4 | 1.500 | 1.050 | 1.050 | 1.00 | 1.000 | 1.600 | 1.900 | 1.14 |"]
     assert summarize.collapse_without_s(no_s.iloc[:0], grips) == []
 
 

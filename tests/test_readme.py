@@ -273,7 +273,7 @@ def test_the_readme_quotes_the_preset_frictions_from_preset_md():
     text = " ".join(readme().split())
     fit = {mu: groups for mu, *groups in re.findall(
         r"^\| 20 \| (0\.2|0\.5|1) \| \d+ \| [0-9.-]+ \| ([0-9.]+) \+- ([0-9.]+) \| ([0-9.]+) \+- [0-9.]+ \| "
-        r"(-?[0-9.]+) \+- [0-9.]+ \|", preset, flags=re.M)}
+        r"(-?[0-9.]+) \+- [0-9.]+ \| (?:yes|no) \| (?:yes|no) \|$", preset, flags=re.M)}  # the grips' fits, not no-s's
     assert (f"alpha {fit['0.2'][0]} +- {fit['0.2'][1]} and {fit['1'][0]} +- {fit['1'][1]} against {fit['0.5'][0]} +- "
             f"{fit['0.5'][1]}; free slopes {fit['0.2'][2]}, {fit['1'][2]} and {fit['0.5'][2]}, intercepts "
             f"{fit['0.2'][3]}, {fit['1'][3]} and {fit['0.5'][3]})") in text
