@@ -508,7 +508,7 @@ def write_preset(df: pd.DataFrame) -> None:
                          f"{', '.join(f'{x:.3f}' for x in r['lns'])} | {r['H']:.2f} | {fmt(r['ln'], r['sd'])} | "
                          f"{fmt(r['ratio'], r['ratio_se'], digits=2)} |")
     (HERE / "preset.md").write_text("\n".join(lines) + "\n")
-    plot_preset(sub, pd.DataFrame(fit_rows))
+    plot_preset(sub, pd.DataFrame(fit_rows), df[df["setting"] == NO_S])
 
 
 def collapse_without_s(no_s: pd.DataFrame, grips_rows: list[dict]) -> list[str]:
@@ -695,7 +695,11 @@ def friction_alphas(fit_rows: list[dict]) -> list[dict]:
     return rows
 
 
-def plot_preset(sub: pd.DataFrame, fit_rows: pd.DataFrame) -> None:
+def plot_preset(sub: pd.DataFrame, fit_rows: pd.DataFrame, no_s: pd.DataFrame | None = None) -> None:
+    """fig_preset.png: one panel per N, one colour per mu_m, each point with its holds' bracket
+    and each series' free fit (solid) and fit through the origin (dashed), beside the paper's
+    0.85 H; the same axes in every panel, so the step in N reads across them. The points of
+    ``no_s`` (the free ends' s taken away) are open circles of their mu_m's colour."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -703,25 +707,34 @@ def plot_preset(sub: pd.DataFrame, fit_rows: pd.DataFrame) -> None:
 
     from yarnmd.plots import save
 
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    sizes = sorted(sub["N"].unique()) or [20]
+    fig, axes = plt.subplots(1, len(sizes), figsize=(4.2 * len(sizes), 4.2), sharex=True, sharey=True, squeeze=False)
     h = np.linspace(0, max(6.0, sub["H"].max() if len(sub) else 6.0), 50)
-    ax.plot(h, PAPER_SLOPE * h, "k:", lw=1, label=f"paper's fig. 2(c): {PAPER_SLOPE} H")
-    for k, ((n, mu), g) in enumerate(sub.groupby(["N", "mu_m"])):
-        color = plt.get_cmap("tab10")(k)
-        lo = np.array([b[0] if b else np.nan for b in g["bracket"]])
-        hi = np.array([b[1] if b else np.nan for b in g["bracket"]])
-        ax.errorbar(g["H"], g["ln"], yerr=[g["ln"] - lo, hi - g["ln"]], fmt="o", color=color, capsize=3,
-                    label=f"N = {n}, mu_m = {mu:g} (bar: the holds' bracket)")
-        f = fit_rows[(fit_rows["N"] == n) & (fit_rows["mu_m"] == mu)].iloc[0]
-        if not np.isnan(f["alpha"]):
-            ax.plot(h, f["alpha"] * h, "--", color=color, lw=0.8, label=f"through 0: {f['alpha']:.2f} H")
-        if not np.isnan(f["slope"]):
-            ax.plot(h, f["slope"] * h + f["intercept"], "-", color=color, lw=0.8,
-                    label=f"free: {f['slope']:.2f} H + {f['intercept']:.2f}")
-    ax.set_xlabel("H = mu_m theta^2 R / L (theta, R after the twist)")
-    ax.set_ylabel("ln(T_M / T_0)")
-    ax.set_title("--preset paper (validation/convergence/preset.md)", fontsize=9)
-    ax.legend(fontsize=7)
+    colors = {mu: plt.get_cmap("tab10")(k) for k, mu in enumerate(sorted(sub["mu_m"].unique()))}
+    for ax, n in zip(axes[0], sizes):
+        ax.plot(h, PAPER_SLOPE * h, "k:", lw=1, label=f"the paper's fig. 2(c): {PAPER_SLOPE} H")
+        for mu, g in sub[sub["N"] == n].groupby("mu_m"):
+            color = colors[mu]
+            lo = np.array([b[0] if b else np.nan for b in g["bracket"]])
+            hi = np.array([b[1] if b else np.nan for b in g["bracket"]])
+            f = fit_rows[(fit_rows["N"] == n) & (fit_rows["mu_m"] == mu)].iloc[0]
+            fitted = f", free fit {f['slope']:.2f} H {f['intercept']:+.2f}" if not np.isnan(f["slope"]) else ""
+            ax.errorbar(g["H"], g["ln"], yerr=[g["ln"] - lo, hi - g["ln"]], fmt="o", color=color, capsize=3,
+                        label=f"mu_m = {mu:g}{fitted}")
+            if not np.isnan(f["alpha"]):
+                ax.plot(h, f["alpha"] * h, "--", color=color, lw=0.7)
+            if not np.isnan(f["slope"]):
+                ax.plot(h, f["slope"] * h + f["intercept"], "-", color=color, lw=0.8)
+        if no_s is not None:
+            for k, (mu, g) in enumerate(no_s[no_s["N"] == n].sort_values("H").groupby("mu_m")):
+                ax.plot(g["H"], g["ln"], "o:", mfc="none", lw=0.7, color=colors.get(mu, "k"),
+                        label="open: without the free ends' s" if k == 0 else None)
+        ax.set_title(f"N = {n}", fontsize=10)
+        ax.set_xlabel("H = mu_m theta^2 R / L (theta, R after the twist)", fontsize=8)
+        ax.legend(fontsize=7, loc="upper left")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("ln(T_M / T_0)")
+    fig.suptitle("--preset paper; bars: the holds' bracket; dashed: fits through 0 (preset.md)", fontsize=9)
     fig.tight_layout()
     save(fig, HERE / "fig_preset.png", dpi=120)
 
