@@ -209,11 +209,16 @@ def test_the_readme_quotes_the_free_ends_fits_from_fits_md():
             f"{s40} H + {i40} to {t40} H + {j40} (+- {te40} and {je40}) at N = 40") in text
     preset = "prestrain=0.0001_loading_schedule=holds_hold_time=40_bead_spacing=0.000333333"
     ns, nse, ni, nie = fit(20, f"{preset}_twist_hold=grips_no_s")
-    # the grips' fit over the same H range: preset.md's N = 20, mu_m = 0.5 points from H = 1.15
-    rows = re.findall(r"^\| 20 \| 0\.5 \| [0-9.]+ \| ([0-9.]+) \| ([0-9.]+) \| \[", (
-        ROOT / "validation" / "convergence" / "preset.md").read_text(), flags=re.M)
-    h, ln = np.array([[float(a), float(b)] for a, b in rows if float(a) >= 1.15]).T
-    assert len(h) == 5
+    # the grips' fit over the same H range: preset.md's N = 20, mu_m = 0.5 points within the no-s
+    # series' H range (its fits table, the one without the done-when's verdicts)
+    preset_md = (ROOT / "validation" / "convergence" / "preset.md").read_text()
+    points, lo, hi = re.search(r"^\| 20 \| 0\.5 \| (\d+) \| ([0-9.]+)-([0-9.]+) \| [^|]+ \| [^|]+ \| [^|]+ \|$",
+                               preset_md, flags=re.M).groups()
+    rows = re.findall(r"^\| 20 \| 0\.5 \| [0-9.]+ \| ([0-9.]+) \| ([0-9.]+) \| \[", preset_md, flags=re.M)
+    h, ln = np.array([[float(a), float(b)] for a, b in rows if float(lo) - 0.005 <= float(a) <= float(hi) + 0.005]).T
+    assert (len(h), int(points)) == (7, 6)
+    assert f"(`sweep_free_ends_preset.toml`, {int(points)} twists, H = {lo} to {hi})" in text
+    assert f"over the same H range ({len(h)} points)" in text
     slope, intercept = np.polyfit(h, ln, 1)
     ps, pi = f"{slope:.3f}", f"{intercept:.3f}"
     signed = f"- {ni[1:]}" if ni.startswith("-") else f"+ {ni}"
@@ -292,6 +297,19 @@ def test_the_readme_quotes_the_preset_frictions_from_preset_md():
     ratio, ratio_se, beta, beta_se, at_d2 = bump.groups()
     assert (f"lift mu_m = 0.2's alpha over mu_m = 0.5's to {float(at_d2):.2f} at eq. 5's 6 degrees of d/2; it is "
             f"{ratio} +- {ratio_se}, beta = {beta} +- {beta_se} degrees") in text
+    # N = 40: the one mu_m = 0.2 point inside mu_m = 0.5's range, its k and beta, and N = 40 over N = 20
+    inside = re.findall(r"^\| 40 \| 0\.2 \| ([0-9.]+) \| ([0-9.]+) \| [0-9.]+ \| [0-9.]+ \| ([0-9.]+) \| (?:yes|no) \|$",
+                        preset, flags=re.M)
+    assert len(inside) == 1
+    turns, h40, ratio40 = inside[0]
+    k, beta40 = re.search(rf"^\| 40 \| 0\.2 \| {re.escape(turns)} \| [0-9.]+ \| [0-9.]+ \| [0-9.]+ \| ([0-9.]+) \| "
+                          r"(-?[0-9.]+) \|$", preset, flags=re.M).groups()
+    assert (f"At N = 40 the one mu_m = 0.2 point inside mu_m = 0.5's range (H = {float(h40):.2f}) lies {ratio40} times "
+            f"it, and k = H'/H = {k}") in text and f"beta = {beta40} degrees, from one point" in text
+    same = dict(((mu, t), (h, r)) for mu, t, h, r in re.findall(
+        r"^\| 40 \| 20 \| (0\.2|1) \| ([0-9.]+) \| ([0-9.]+) \| .* \| ([0-9.]+) \|$", preset, flags=re.M))
+    assert (f"N = 40 lies {same['0.2', '2.4'][1]} (mu_m = 0.2, 2.4 turns, H = {float(same['0.2', '2.4'][0]):.2f}), "
+            f"{same['0.2', '4.77'][1]} (4.77 turns) and {same['1', '1.3'][1]} (mu_m = 1, 1.3 turns)") in text
 
 
 def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
