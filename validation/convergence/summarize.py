@@ -530,7 +530,8 @@ def collapse_without_s(no_s: pd.DataFrame, grips_rows: list[dict]) -> list[str]:
               f"series without s at its H (- outside its range), beside the same twist with the grips (the table "
               f"above): if the free ends' s, which grows with theta and not with mu_m theta^2, breaks the collapse, "
               f"the ratio without s is nearer 1.", "",
-              "| N | mu_m | turns | H | ln | mu_m = 0.5 at that H | ratio | k = H'/H | with the grips: H | ln | ratio |",
+              f"| N | mu_m | turns | H | ln | mu_m = {REFERENCE_FRICTION:g} at that H | ratio | k = H'/H | with the grips: H "
+              "| ln | ratio |",
               "|---" * 11 + "|"]
     for r in preset_friction(no_s.sort_values(["N", "mu_m", "H"])):
         g = grips.get((r["N"], r["mu_m"], r["turns"]), {})
