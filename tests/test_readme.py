@@ -8,6 +8,7 @@ CPU time in time.txt); validation/run_checks/readme_runs/README.md has the comma
 import json
 import math
 import re
+from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
 
 import numpy as np
@@ -310,6 +311,31 @@ def test_the_readme_quotes_the_preset_frictions_from_preset_md():
         r"^\| 40 \| 20 \| (0\.2|1) \| ([0-9.]+) \| ([0-9.]+) \| .* \| ([0-9.]+) \|$", preset, flags=re.M))
     assert (f"N = 40 lies {same['0.2', '2.4'][1]} (mu_m = 0.2, 2.4 turns, H = {float(same['0.2', '2.4'][0]):.2f}), "
             f"{same['0.2', '4.77'][1]} (4.77 turns) and {same['1', '1.3'][1]} (mu_m = 1, 1.3 turns)") in text
+
+
+def _listed(values) -> str:
+    """'a, b and c', as the README lists numbers."""
+    values = list(values)
+    return values[0] if len(values) == 1 else ", ".join(values[:-1]) + " and " + values[-1]
+
+
+def test_the_readme_quotes_the_collapse_without_s_from_preset_md():
+    """Fig. 2(c)'s collapse in mu_m without the free ends' s: every point's ratio to mu_m = 0.5's
+    no-s series, its H and its grips twin's ratio, and the no-s free fits, as preset.md has them."""
+    preset = (ROOT / "validation" / "convergence" / "preset.md").read_text()
+    text = " ".join(readme().split())
+    rows = re.findall(r"^\| 20 \| (?:0\.2|1) \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| [0-9.]+ \| ([0-9.]+) \| [0-9.]+ \| "
+                      r"[0-9.]+ \| [0-9.]+ \| ([0-9.]+) \|$", preset, flags=re.M)
+    assert len(rows) >= 5
+    h, no_s, grips = zip(*rows)
+    assert (f"mu_m = 0.2 and 1 lie {_listed(no_s)} times mu_m = 0.5's no-s series at H = "
+            f"{_listed(str(Decimal(x).quantize(Decimal('0.01'), ROUND_HALF_UP)) for x in h)}") in text  # 3.135: 3.14
+    assert f"where with s the same twists lay {_listed(grips)}" in text
+    # the no-s fits table: seven columns, where the grips' has the done-when's two verdicts more
+    fits = re.findall(r"^\| 20 \| (0\.2|0\.5) \| \d+ \| [0-9.-]+ \| [0-9.]+ \+- [0-9.]+ \| ([0-9.]+) \+- [0-9.]+ \| "
+                      r"(-?[0-9.]+) \+- [0-9.]+ \|$", preset, flags=re.M)
+    line = {mu: f"{slope} H " + (f"- {c[1:]}" if c.startswith("-") else f"+ {c}") for mu, slope, c in fits}
+    assert f"(free fits {line['0.2']} at mu_m = 0.2, {line['0.5']} at 0.5)" in text
 
 
 def test_the_readme_quotes_the_free_ends_tension_from_free_ends_md():
