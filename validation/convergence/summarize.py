@@ -644,12 +644,9 @@ def friction_equivalents(rows: list[dict]) -> list[dict]:
     for (n, mu), g in frame.dropna(subset=["k"]).groupby(["N", "mu_m"]):
         k = g["k"].to_numpy()
         se = k.std(ddof=1) / np.sqrt(len(k)) if len(k) >= 2 else float("nan")
-        below = mu < REFERENCE_FRICTION
-        ends = [bump_angle(k.mean() + s * se, mu) if below else float("nan") for s in (-1, 1)]
+        beta, beta_se = bump_angle_with_error(k.mean(), se, mu)
         out.append({"N": int(n), "mu_m": mu, "points": len(k), "k": k.mean(), "k_se": se,
-                    "beta": bump_angle(k.mean(), mu) if below else float("nan"),
-                    "beta_se": abs(ends[1] - ends[0]) / 2 if np.all(np.isfinite(ends)) else float("nan"),
-                    "k_d2": bump_ratio(BETA_D2, mu)})
+                    "beta": beta, "beta_se": beta_se, "k_d2": bump_ratio(BETA_D2, mu)})
     return out
 
 
@@ -673,6 +670,16 @@ def bump_angle(ratio: float, mu: float) -> float:
     return brentq(f, *BETA_RANGE, xtol=1e-9)
 
 
+def bump_angle_with_error(ratio: float, ratio_se: float, mu: float) -> tuple[float, float]:
+    """(beta, its error) for a ratio and its standard error (``bump_angle``): the error is half the
+    span of the angles at ratio +- ratio_se, NaN unless both exist. Both NaN at and above
+    REFERENCE_FRICTION, where the ratio hardly moves with beta and no angle is read."""
+    if mu >= REFERENCE_FRICTION:
+        return float("nan"), float("nan")
+    ends = [bump_angle(ratio + k * ratio_se, mu) for k in (-1, 1)]
+    return bump_angle(ratio, mu), abs(ends[1] - ends[0]) / 2 if np.all(np.isfinite(ends)) else float("nan")
+
+
 def friction_alphas(fit_rows: list[dict]) -> list[dict]:
     """Per N and mu_m other than REFERENCE_FRICTION: its alpha (through 0) over the reference's,
     with the ratio's error from the two standard errors, the bump angle that ratio needs
@@ -686,13 +693,10 @@ def friction_alphas(fit_rows: list[dict]) -> list[dict]:
             continue
         ratio = f["alpha"] / ref["alpha"]
         ratio_se = ratio * math.hypot(f["alpha_se"] / f["alpha"], ref["alpha_se"] / ref["alpha"])
-        below = mu < REFERENCE_FRICTION  # above it the ratio hardly moves with beta: no angle read
-        beta = bump_angle(ratio, mu) if below else float("nan")
-        ends = [bump_angle(ratio + k * ratio_se, mu) if below else float("nan") for k in (-1, 1)]
+        beta, beta_se = bump_angle_with_error(ratio, ratio_se, mu)
         rows.append({"N": int(n), "mu_m": mu, "alpha": f["alpha"], "alpha_se": f["alpha_se"],
                      "alpha_reference": ref["alpha"], "ratio": ratio, "ratio_se": ratio_se, "beta": beta,
-                     "beta_se": abs(ends[1] - ends[0]) / 2 if np.all(np.isfinite(ends)) else float("nan"),
-                     "ratio_d2": bump_ratio(BETA_D2, mu)})
+                     "beta_se": beta_se, "ratio_d2": bump_ratio(BETA_D2, mu)})
     return rows
 
 
